@@ -1,0 +1,20 @@
+// Subcommand registration for the `cimarl` program. Each group of subcommands lives in
+// its own file and adds itself to the application here.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace cimarl::cli {
+
+// Shared by all subcommands: a callback stores its exit status here (0 = success).
+struct CommandContext {
+  int exit_code = 0;
+};
+
+void register_sim_commands(CLI::App& app, CommandContext& ctx);    // sim replay, demo
+void register_bench_commands(CLI::App& app, CommandContext& ctx);  // bench env, bench update
+void register_train_commands(CLI::App& app, CommandContext& ctx);  // train, eval
+void register_dds_commands(CLI::App& app, CommandContext& ctx);    // worker, replay, learner,
+                                                                   // launch, dds-config
+
+}  // namespace cimarl::cli

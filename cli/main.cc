@@ -1,0 +1,41 @@
+// The `cimarl` command: one program, one subcommand per job.
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "cli/commands.h"
+#include "common/config.h"
+#include "common/log.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "cimarl: multi-agent reinforcement learning with curiosity (CIMADDPG) for sparse-reward\n"
+      "cooperative tasks, trained single-process or as a distributed actor/learner system\n"
+      "over Cyclone DDS."};
+  app.require_subcommand(1);
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->capture_default_str();
+
+  cimarl::cli::CommandContext ctx;
+  cimarl::cli::register_sim_commands(app, ctx);
+  cimarl::cli::register_bench_commands(app, ctx);
+  cimarl::cli::register_train_commands(app, ctx);
+  cimarl::cli::register_dds_commands(app, ctx);
+
+  app.parse_complete_callback([&] { cimarl::init_logging(log_level); });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::string cmd = "cimarl";
+    for (const auto* sub : app.get_subcommands()) {
+      cmd += " " + sub->get_name();
+      for (const auto* subsub : sub->get_subcommands()) cmd += " " + subsub->get_name();
+    }
+    std::fprintf(stderr, "%s: error: %s\n", cmd.c_str(), e.what());
+    return 2;
+  }
+  return ctx.exit_code;
+}

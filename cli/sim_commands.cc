@@ -1,0 +1,7 @@
+#include "cli/commands.h"
+
+namespace cimarl::cli {
+
+void register_sim_commands(CLI::App& /*app*/, CommandContext& /*ctx*/) {}
+
+}  // namespace cimarl::cli

@@ -1,0 +1,187 @@
+#include "common/config.h"
+
+#include <fstream>
+#include <sstream>
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+#include <google/protobuf/text_format.h>
+
+namespace cimarl {
+namespace {
+
+namespace pb = google::protobuf;
+
+class CollectErrors : public pb::io::ErrorCollector {
+ public:
+  void AddError(int line, int column, const std::string& message) override {
+    if (first_.empty()) {
+      first_ = "line " + std::to_string(line + 1) + ", column " + std::to_string(column + 1) +
+               ": " + message;
+    }
+  }
+  void AddWarning(int, int, const std::string&) override {}
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string first_;
+};
+
+std::string field_names(const pb::Descriptor* d) {
+  std::string out;
+  for (int i = 0; i < d->field_count(); ++i) {
+    if (i) out += ", ";
+    out += d->field(i)->name();
+  }
+  return out;
+}
+
+}  // namespace
+
+config::ExperimentConfig parse_config_text(const std::string& text, const std::string& origin) {
+  config::ExperimentConfig cfg;
+  pb::TextFormat::Parser parser;
+  CollectErrors errors;
+  parser.RecordErrorsTo(&errors);
+  if (!parser.ParseFromString(text, &cfg)) {
+    throw ConfigError(origin + ": " + errors.first());
+  }
+  return cfg;
+}
+
+config::ExperimentConfig load_config_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config_text(ss.str(), path);
+}
+
+void apply_override(config::ExperimentConfig& cfg, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("--set '" + assignment + "': expected field.path=value");
+  }
+  const std::string path = assignment.substr(0, eq);
+  const std::string value = assignment.substr(eq + 1);
+
+  pb::Message* msg = &cfg;
+  std::string rest = path;
+  while (true) {
+    const auto dot = rest.find('.');
+    const std::string name = rest.substr(0, dot);
+    const pb::Descriptor* desc = msg->GetDescriptor();
+    const pb::FieldDescriptor* field = desc->FindFieldByName(name);
+    if (field == nullptr) {
+      throw ConfigError("--set " + path + ": no field '" + name + "' in " + desc->name() +
+                        " (fields: " + field_names(desc) + ")");
+    }
+    if (field->is_repeated()) {
+      throw ConfigError("--set " + path + ": repeated fields cannot be overridden");
+    }
+    if (dot == std::string::npos) {
+      if (field->type() == pb::FieldDescriptor::TYPE_MESSAGE) {
+        throw ConfigError("--set " + path + ": '" + name + "' is a message; name one of its " +
+                          "fields (" + field_names(field->message_type()) + ")");
+      }
+      // Let the text-format parser convert the value with its own rules and messages.
+      std::string snippet = name + ": ";
+      if (field->type() == pb::FieldDescriptor::TYPE_STRING) {
+        std::string quoted;
+        for (char c : value) {
+          if (c == '"' || c == '\\') quoted += '\\';
+          quoted += c;
+        }
+        snippet += "\"" + quoted + "\"";
+      } else {
+        snippet += value;
+      }
+      pb::TextFormat::Parser parser;
+      parser.AllowPartialMessage(true);
+      CollectErrors errors;
+      parser.RecordErrorsTo(&errors);
+      std::unique_ptr<pb::Message> scratch(msg->New());
+      if (!parser.ParseFromString(snippet, scratch.get())) {
+        throw ConfigError("--set " + path + ": bad value '" + value + "' for " +
+                          field->type_name() + " field (" + errors.first() + ")");
+      }
+      msg->MergeFrom(*scratch);
+      return;
+    }
+    msg = msg->GetReflection()->MutableMessage(msg, field);
+    rest = rest.substr(dot + 1);
+  }
+}
+
+void apply_overrides(config::ExperimentConfig& cfg, const std::vector<std::string>& assignments) {
+  for (const auto& a : assignments) apply_override(cfg, a);
+}
+
+namespace {
+
+template <typename T>
+void require(bool ok, const std::string& origin, const std::string& field, T value,
+             const std::string& rule) {
+  if (!ok) {
+    std::ostringstream os;
+    os << origin << ": field " << field << " = " << value << ": " << rule;
+    throw ConfigError(os.str());
+  }
+}
+
+}  // namespace
+
+void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
+  const auto& t = cfg.train();
+  require(t.episodes() >= 0, origin, "train.episodes", t.episodes(), "must be >= 0");
+  require(t.batch_size() > 0, origin, "train.batch_size", t.batch_size(), "must be > 0");
+  require(t.replay_capacity() >= t.batch_size(), origin, "train.replay_capacity",
+          t.replay_capacity(), "must be >= train.batch_size");
+  require(t.steps_per_update() > 0, origin, "train.steps_per_update", t.steps_per_update(),
+          "must be > 0");
+  require(t.gamma() >= 0 && t.gamma() <= 1, origin, "train.gamma", t.gamma(), "must be in [0, 1]");
+  require(t.tau() > 0 && t.tau() <= 1, origin, "train.tau", t.tau(), "must be in (0, 1]");
+  require(t.actor_lr() > 0, origin, "train.actor_lr", t.actor_lr(), "must be > 0");
+  require(t.critic_lr() > 0, origin, "train.critic_lr", t.critic_lr(), "must be > 0");
+  require(t.grad_clip() > 0, origin, "train.grad_clip", t.grad_clip(), "must be > 0");
+  require(t.gumbel_temperature() > 0, origin, "train.gumbel_temperature",
+          t.gumbel_temperature(), "must be > 0");
+  require(t.updates_per_round() > 0, origin, "train.updates_per_round", t.updates_per_round(),
+          "must be > 0");
+  require(t.log_every_episodes() > 0, origin, "train.log_every_episodes",
+          t.log_every_episodes(), "must be > 0");
+  require(t.checkpoint_every_episodes() > 0, origin, "train.checkpoint_every_episodes",
+          t.checkpoint_every_episodes(), "must be > 0");
+  require(t.eval_episodes() > 0, origin, "train.eval_episodes", t.eval_episodes(), "must be > 0");
+  require(t.threads() > 0 && t.threads() <= 64, origin, "train.threads", t.threads(),
+          "must be in [1, 64]");
+  const auto& n = cfg.network();
+  require(n.hidden() > 0, origin, "network.hidden", n.hidden(), "must be > 0");
+  require(n.layers() > 0 && n.layers() <= 8, origin, "network.layers", n.layers(),
+          "must be in [1, 8]");
+  const auto& c = cfg.curiosity();
+  require(c.rnd_hidden() > 0, origin, "curiosity.rnd_hidden", c.rnd_hidden(), "must be > 0");
+  require(c.rnd_output() > 0, origin, "curiosity.rnd_output", c.rnd_output(), "must be > 0");
+  require(c.rnd_lr() > 0, origin, "curiosity.rnd_lr", c.rnd_lr(), "must be > 0");
+  require(c.obs_clip() > 0, origin, "curiosity.obs_clip", c.obs_clip(), "must be > 0");
+  const auto& r = cfg.rollout();
+  require(r.envs() > 0, origin, "rollout.envs", r.envs(), "must be > 0");
+  require(r.threads() > 0 && r.threads() <= r.envs(), origin, "rollout.threads", r.threads(),
+          "must be in [1, rollout.envs]");
+  const auto& d = cfg.dds();
+  require(d.domain() >= 0 && d.domain() <= 232, origin, "dds.domain", d.domain(),
+          "must be in [0, 232] (higher ids fall outside the UDP port range)");
+  require(d.transitions_per_message() > 0, origin, "dds.transitions_per_message",
+          d.transitions_per_message(), "must be > 0");
+  const std::string& a = cfg.algorithm();
+  require(a == "ddpg" || a == "maddpg" || a == "cimaddpg" || a == "maac", origin, "algorithm",
+          "'" + a + "'", "unknown algorithm (known: ddpg, maddpg, cimaddpg, maac)");
+}
+
+std::string to_text(const config::ExperimentConfig& cfg) {
+  std::string out;
+  pb::TextFormat::PrintToString(cfg, &out);
+  return out;
+}
+
+}  // namespace cimarl

@@ -1,0 +1,35 @@
+// Loading, overriding and validating experiment configurations.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/proto/config.pb.h"
+
+namespace cimarl {
+
+// Raised for every configuration problem; the message names the file, field and value.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Parses a text-format ExperimentConfig. `origin` names the source in error messages.
+config::ExperimentConfig parse_config_text(const std::string& text, const std::string& origin);
+
+// Reads and parses a configs/*.pbtxt file.
+config::ExperimentConfig load_config_file(const std::string& path);
+
+// Applies one `field.path=value` override (e.g. `train.batch_size=256`).
+void apply_override(config::ExperimentConfig& cfg, const std::string& assignment);
+
+// Applies overrides in order.
+void apply_overrides(config::ExperimentConfig& cfg, const std::vector<std::string>& assignments);
+
+// Checks ranges and cross-field rules; throws ConfigError naming `origin` and the field.
+void validate(const config::ExperimentConfig& cfg, const std::string& origin);
+
+// The configuration as text format, for run directories and checkpoints.
+std::string to_text(const config::ExperimentConfig& cfg);
+
+}  // namespace cimarl

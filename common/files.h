@@ -1,0 +1,18 @@
+// Durable file writes: temporary file, fsync, rename, so a crash or a full disk never
+// leaves a half-written file in place of a good one.
+#pragma once
+
+#include <string>
+
+namespace cimarl {
+
+// Writes `bytes` to `path` atomically; throws std::runtime_error naming the path on failure.
+void write_file_atomic(const std::string& path, const std::string& bytes);
+
+// Reads a whole file; throws std::runtime_error naming the path on failure.
+std::string read_file(const std::string& path);
+
+// Creates a directory and its parents; throws on failure.
+void make_dirs(const std::string& path);
+
+}  // namespace cimarl

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs every Debian package cimarl needs to build, run, test and benchmark.
+# Idempotent and non-interactive: packages already present are left alone, and
+# `apt-get update` runs once, only when something is missing.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config ninja-build git
+  cyclonedds-dev cyclonedds-tools          # DDS transport; idlc and ddsperf
+  libeigen3-dev                            # networks
+  libprotobuf-dev protobuf-compiler        # configs, checkpoints, snapshots
+  libspdlog-dev libfmt-dev                 # logging
+  libcli11-dev                             # command line
+  nlohmann-json3-dev                       # reference-data and JSON output
+  libgtest-dev libgmock-dev googletest     # tests
+  libbenchmark-dev                         # benchmarks
+  iproute2                                 # network-namespace tests
+  clang-format clang-tidy                  # lint
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

@@ -1,0 +1,35 @@
+// Batched functions with their backward passes, on column-major `dim x batch` matrices.
+#pragma once
+
+#include "common/random.h"
+#include "learner/nn/mlp.h"
+
+namespace cimarl::nn {
+
+// y = softmax(x) per column.
+void softmax(const float* x, int dim, int batch, float* y);
+
+// Soft Gumbel-softmax sample per column: y = softmax((logits + g) / temperature) with
+// g standard Gumbel noise drawn from rng, column after column.
+void gumbel_softmax(const float* logits, int dim, int batch, float temperature, Rng& rng,
+                    float* y);
+
+// Backward of y = softmax(z / temperature) given y and dL/dy: writes dL/dz.
+// Serves softmax (temperature 1) and the Gumbel-softmax sample (noise is constant).
+void softmax_backward(const float* y, const float* grad_y, int dim, int batch, float temperature,
+                      float* grad_z);
+
+// Mean squared error  L = mean_b (pred_b - target_b)^2  over `n` values;
+// writes dL/dpred into grad (if not null) and returns L.
+float mse_loss(const float* pred, const float* target, int n, float* grad);
+
+// Per-sample L2 distance  e_b = ||a_b - c_b||_2  over columns of dim x batch;
+// writes e (batch). Used by RND: loss = mean_b e_b (paper eqs. 8, 9).
+void column_l2_distance(const float* a, const float* c, int dim, int batch, float* e);
+
+// Backward of L = mean_b ||a_b - c_b||_2 w.r.t. a: writes dL/da (dim x batch), given e.
+// Columns with e_b == 0 get zero gradient.
+void column_l2_distance_mean_backward(const float* a, const float* c, const float* e, int dim,
+                                      int batch, float* grad_a);
+
+}  // namespace cimarl::nn

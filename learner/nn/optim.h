@@ -1,0 +1,49 @@
+// Optimisation helpers over flat parameter blocks: Adam, gradient-norm clipping and
+// Polyak (soft) target updates.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace cimarl::nn {
+
+struct AdamOptions {
+  float lr = 0.01f;
+  float beta1 = 0.9f;
+  float beta2 = 0.999f;
+  float eps = 1e-8f;
+};
+
+// Adam as PyTorch's torch.optim.Adam (bias-corrected, eps added after the square root).
+class Adam {
+ public:
+  Adam() = default;
+  Adam(int num_params, AdamOptions options);
+
+  // params -= lr * mhat / (sqrt(vhat) + eps), after updating the moments with grads.
+  void step(float* params, const float* grads);
+
+  int num_params() const { return static_cast<int>(m_.size()); }
+  const AdamOptions& options() const { return options_; }
+  int64_t steps() const { return t_; }
+
+  // State for checkpoints.
+  const std::vector<float>& first_moment() const { return m_; }
+  const std::vector<float>& second_moment() const { return v_; }
+  void set_state(int64_t steps, const std::vector<float>& m, const std::vector<float>& v);
+
+ private:
+  AdamOptions options_;
+  std::vector<float> m_, v_;
+  int64_t t_ = 0;
+};
+
+// Scales g so that its L2 norm is at most max_norm (torch.nn.utils.clip_grad_norm_:
+// coefficient max_norm / (norm + 1e-6), applied only when below 1). Returns the norm
+// before clipping.
+float clip_grad_norm(float* g, int n, float max_norm);
+
+// target = (1 - tau) * target + tau * source.
+void polyak_update(float* target, const float* source, int n, float tau);
+
+}  // namespace cimarl::nn

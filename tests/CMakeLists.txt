@@ -1,0 +1,18 @@
+# Tests mirror the source tree: tests/<area>/ tests <area>/.
+# cimarl_test(name SOURCES ... LIBS ...) builds one gtest binary and registers its cases.
+function(cimarl_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main GTest::gmock cimarl_warnings)
+  target_compile_definitions(${name} PRIVATE
+    CIMARL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CIMARL_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    CIMARL_BINARY="$<TARGET_FILE:cimarl>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+foreach(area common sim learner replay actor dds cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()

@@ -1,0 +1,86 @@
+#include "common/config.h"
+
+#include <gtest/gtest.h>
+
+namespace cimarl {
+namespace {
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, ParsesTextAndKeepsDefaults) {
+  auto cfg = parse_config_text("scenario: \"simple_spread\"\ntrain { batch_size: 256 }\n", "x");
+  EXPECT_EQ(cfg.scenario(), "simple_spread");
+  EXPECT_EQ(cfg.train().batch_size(), 256);
+  EXPECT_FLOAT_EQ(cfg.train().gamma(), 0.95f);
+  EXPECT_EQ(cfg.network().hidden(), 64);
+}
+
+TEST(Config, ParseErrorNamesOriginLineAndField) {
+  const std::string msg =
+      error_of([] { parse_config_text("train {\n  batch_sise: 3\n}\n", "configs/bad.pbtxt"); });
+  EXPECT_NE(msg.find("configs/bad.pbtxt"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("line 2"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("batch_sise"), std::string::npos) << msg;
+}
+
+TEST(Config, BadValueTypeIsRefused) {
+  const std::string msg = error_of([] { parse_config_text("seed: \"abc\"\n", "f.pbtxt"); });
+  EXPECT_NE(msg.find("f.pbtxt"), std::string::npos) << msg;
+}
+
+TEST(Config, OverrideSetsNestedScalarsAndStrings) {
+  config::ExperimentConfig cfg;
+  apply_overrides(cfg, {"train.batch_size=32", "scenario=sparse_domain", "curiosity.enabled=true",
+                        "curiosity.assignment=UNIFORM", "train.gamma=0.5"});
+  EXPECT_EQ(cfg.train().batch_size(), 32);
+  EXPECT_EQ(cfg.scenario(), "sparse_domain");
+  EXPECT_TRUE(cfg.curiosity().enabled());
+  EXPECT_EQ(cfg.curiosity().assignment(), config::CuriosityConfig::UNIFORM);
+  EXPECT_FLOAT_EQ(cfg.train().gamma(), 0.5f);
+}
+
+TEST(Config, OverrideErrorsNameFieldAndValue) {
+  config::ExperimentConfig cfg;
+  std::string msg = error_of([&] { apply_override(cfg, "train.batch=3"); });
+  EXPECT_NE(msg.find("no field 'batch'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("batch_size"), std::string::npos) << msg;  // lists the known fields
+  msg = error_of([&] { apply_override(cfg, "train.batch_size=many"); });
+  EXPECT_NE(msg.find("train.batch_size"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("'many'"), std::string::npos) << msg;
+  msg = error_of([&] { apply_override(cfg, "train"); });
+  EXPECT_NE(msg.find("field.path=value"), std::string::npos) << msg;
+  msg = error_of([&] { apply_override(cfg, "train=3"); });
+  EXPECT_NE(msg.find("is a message"), std::string::npos) << msg;
+}
+
+TEST(Config, ValidateNamesFieldAndValue) {
+  config::ExperimentConfig cfg;
+  cfg.mutable_train()->set_batch_size(0);
+  std::string msg = error_of([&] { validate(cfg, "run.pbtxt"); });
+  EXPECT_NE(msg.find("run.pbtxt"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("train.batch_size = 0"), std::string::npos) << msg;
+  cfg = config::ExperimentConfig();
+  cfg.set_algorithm("qmix");
+  msg = error_of([&] { validate(cfg, "run.pbtxt"); });
+  EXPECT_NE(msg.find("'qmix'"), std::string::npos) << msg;
+  cfg = config::ExperimentConfig();
+  EXPECT_EQ(error_of([&] { validate(cfg, "ok"); }), "");
+}
+
+TEST(Config, TextRoundTrip) {
+  config::ExperimentConfig cfg;
+  apply_overrides(cfg, {"train.batch_size=77", "seed=9"});
+  const auto back = parse_config_text(to_text(cfg), "roundtrip");
+  EXPECT_EQ(back.train().batch_size(), 77);
+  EXPECT_EQ(back.seed(), 9u);
+}
+
+}  // namespace
+}  // namespace cimarl
