@@ -18,3 +18,10 @@ void register_dds_commands(CLI::App& app, CommandContext& ctx);    // worker, re
                                                                    // launch, dds-config
 
 }  // namespace cimarl::cli
+
+namespace cimarl::cli {
+
+// `bench update` lives beside the learner code; bench_commands.cc calls this on `bench`.
+void register_bench_update_command(CLI::App& bench, CommandContext& ctx);
+
+}  // namespace cimarl::cli
