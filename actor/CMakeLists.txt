@@ -1,1 +1,2 @@
-# actor targets
+cimarl_library(cimarl_actor rollout.cc)
+target_link_libraries(cimarl_actor PUBLIC cimarl_learner cimarl_sim cimarl_replay)

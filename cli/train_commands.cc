@@ -1,7 +1,138 @@
+// `cimarl train` and `cimarl eval`: single-process training and the evaluation protocol.
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
 #include "cli/commands.h"
+#include "common/config.h"
+#include "learner/checkpoint.h"
+#include "learner/evaluate.h"
+#include "learner/trainer.h"
 
 namespace cimarl::cli {
+namespace {
 
-void register_train_commands(CLI::App& /*app*/, CommandContext& /*ctx*/) {}
+std::atomic<bool> g_stop{false};
+
+void on_signal(int /*sig*/) { g_stop.store(true); }
+
+struct TrainArgs {
+  std::string config;
+  std::string out;
+  std::string resume;
+  std::vector<std::string> sets;
+  int64_t seed = -1;
+  int64_t episodes = -1;
+  bool no_progress = false;
+};
+
+struct EvalArgs {
+  std::string checkpoint;
+  int episodes = 1000;
+  int64_t seed = 12345;
+  bool json = false;
+};
+
+std::string default_run_dir(const config::ExperimentConfig& cfg) {
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::localtime(&now));
+  return "runs/" + cfg.algorithm() + "_" + cfg.scenario() + "_seed" + std::to_string(cfg.seed()) +
+         "_" + stamp;
+}
+
+config::ExperimentConfig config_of(const proto::Checkpoint& ckpt, const std::string& origin) {
+  return parse_config_text(ckpt.config_text(), origin + " (embedded config)");
+}
+
+void run_train(const TrainArgs& a, CommandContext& ctx) {
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  TrainerOptions opt;
+  opt.progress = !a.no_progress;
+  opt.stop = &g_stop;
+  std::unique_ptr<Trainer> trainer;
+  config::ExperimentConfig cfg;
+  if (!a.resume.empty()) {
+    if (!a.config.empty()) throw std::invalid_argument("give either CONFIG or --resume DIR, not both");
+    std::string used;
+    const proto::Checkpoint ckpt = read_latest_checkpoint(a.resume, &used);
+    cfg = config_of(ckpt, used);
+    apply_overrides(cfg, a.sets);
+    if (a.episodes >= 0) cfg.mutable_train()->set_episodes(a.episodes);
+    validate(cfg, used);
+    opt.run_dir = a.resume;
+    spdlog::info("resuming {} from {}", a.resume, used);
+    trainer = std::make_unique<Trainer>(ckpt, cfg, opt);
+  } else {
+    if (a.config.empty()) throw std::invalid_argument("CONFIG is required (or --resume DIR)");
+    cfg = load_config_file(a.config);
+    apply_overrides(cfg, a.sets);
+    if (a.seed >= 0) cfg.set_seed(static_cast<uint64_t>(a.seed));
+    if (a.episodes >= 0) cfg.mutable_train()->set_episodes(a.episodes);
+    validate(cfg, a.config);
+    opt.run_dir = a.out.empty() ? default_run_dir(cfg) : a.out;
+    spdlog::info("training {} on {} (seed {}) for {} episodes into {}", cfg.algorithm(),
+                 cfg.scenario(), cfg.seed(), cfg.train().episodes(), opt.run_dir);
+    trainer = std::make_unique<Trainer>(cfg, opt);
+  }
+  trainer->run(cfg.train().episodes());
+  std::printf("run %s: %lld episodes, %lld env steps, %lld updates; checkpoint in %s\n",
+              opt.run_dir.c_str(), static_cast<long long>(trainer->episodes()),
+              static_cast<long long>(trainer->env_steps()),
+              static_cast<long long>(trainer->algorithm().updates()),
+              checkpoint_dir(opt.run_dir).c_str());
+  ctx.exit_code = g_stop.load() ? 130 : 0;
+}
+
+void run_eval(const EvalArgs& a, CommandContext& ctx) {
+  std::string used;
+  const proto::Checkpoint ckpt = read_checkpoint_or_run(a.checkpoint, &used);
+  const config::ExperimentConfig cfg = config_of(ckpt, used);
+  sim::EnvOptions probe_opt;
+  probe_opt.scenario = cfg.scenario();
+  const sim::EnvSpec spec = sim::make_env(probe_opt)->spec();
+  auto algorithm = make_algorithm(cfg, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
+  algorithm->load(ckpt.learner());
+  const EvalResult r = evaluate(cfg, algorithm->policy().block(), a.episodes,
+                                static_cast<uint64_t>(a.seed));
+  std::printf("checkpoint %s (%s on %s, %lld training episodes)\n", used.c_str(),
+              cfg.algorithm().c_str(), cfg.scenario().c_str(),
+              static_cast<long long>(ckpt.episodes()));
+  std::printf("eval over %d episodes (seed %lld, no exploration): coverage %.3f +- %.3f, "
+              "distance %.3f +- %.3f, return %.3f\n",
+              r.episodes, static_cast<long long>(a.seed), r.coverage_mean, r.coverage_std,
+              r.distance_mean, r.distance_std, r.return_mean);
+  if (a.json) std::printf("%s\n", to_json(r).c_str());
+  ctx.exit_code = 0;
+}
+
+}  // namespace
+
+void register_train_commands(CLI::App& app, CommandContext& ctx) {
+  auto targs = std::make_shared<TrainArgs>();
+  CLI::App* train = app.add_subcommand("train", "Train in one process (deterministic for a seed)");
+  train->add_option("config", targs->config, "Experiment config (configs/*.pbtxt)");
+  train->add_option("--seed", targs->seed, "Run seed (overrides the config's)");
+  train->add_option("--out", targs->out, "Run directory (default runs/<algo>_<scenario>_seed<S>_<time>)");
+  train->add_option("--set", targs->sets, "Override a config field: field.path=value (repeatable)");
+  train->add_option("--episodes", targs->episodes, "Training episodes (overrides train.episodes)");
+  train->add_option("--resume", targs->resume, "Continue the run in this directory from its latest checkpoint");
+  train->add_flag("--no-progress", targs->no_progress, "No live progress line");
+  train->callback([targs, &ctx] { run_train(*targs, ctx); });
+
+  auto eargs = std::make_shared<EvalArgs>();
+  CLI::App* eval = app.add_subcommand("eval", "Evaluate a checkpoint (exploration off)");
+  eval->add_option("checkpoint", eargs->checkpoint, "Checkpoint file, or a run directory (its latest checkpoint)")
+      ->required();
+  eval->add_option("--episodes", eargs->episodes, "Test episodes")->capture_default_str();
+  eval->add_option("--seed", eargs->seed, "Seed of the test episodes")->capture_default_str();
+  eval->add_flag("--json", eargs->json, "Last line: one JSON object with the results");
+  eval->callback([eargs, &ctx] { run_eval(*eargs, ctx); });
+}
 
 }  // namespace cimarl::cli

@@ -1,4 +1,5 @@
 cimarl_proto_library(cimarl_proto common/proto/config.proto)
 
-cimarl_library(cimarl_common config.cc log.cc checksum.cc files.cc machine.cc)
+cimarl_library(cimarl_common config.cc log.cc checksum.cc files.cc machine.cc thread_pool.cc)
 target_link_libraries(cimarl_common PUBLIC cimarl_proto spdlog::spdlog Threads::Threads)
+add_subdirectory(dds)

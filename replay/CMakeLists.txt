@@ -1,1 +1,2 @@
-# replay targets
+cimarl_library(cimarl_replay replay_buffer.cc)
+target_link_libraries(cimarl_replay PUBLIC cimarl_common)

@@ -56,6 +56,11 @@ class VectorEnv {
   virtual const double* metrics() const = 0;       // [env][metric]
   // Steps taken in the current episode of each env.
   virtual const int32_t* episode_step() const = 0;
+
+  // The random streams of all envs, for checkpoints: restoring them at an episode
+  // boundary makes a resumed run draw the same episodes as an uninterrupted one.
+  virtual std::vector<uint64_t> rng_state() const { return {}; }
+  virtual void set_rng_state(const std::vector<uint64_t>& /*state*/) {}
 };
 
 // Options for making an environment batch.

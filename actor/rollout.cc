@@ -1,0 +1,94 @@
+#include "actor/rollout.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace cimarl {
+
+RolloutWorker::RolloutWorker(std::unique_ptr<sim::VectorEnv> env, const PolicyShape& policy_shape,
+                             float temperature, Rng rng)
+    : env_(std::move(env)), temperature_(temperature), rng_(rng) {
+  const sim::EnvSpec& spec = env_->spec();
+  if (policy_shape.n_agents != spec.n_agents || policy_shape.obs_dim != spec.obs_dim ||
+      policy_shape.act_dim != spec.act_dim) {
+    throw std::invalid_argument("policy shape does not match scenario '" + spec.scenario + "'");
+  }
+  layout_ = TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim};
+  policy_ = PolicySet(policy_shape, env_->num_envs());
+  actions_.resize(static_cast<size_t>(spec.n_agents) * env_->num_envs() * spec.act_dim);
+  returns_.assign(env_->num_envs(), 0.0);
+  boundary_env_rng_ = env_->rng_state();
+  env_->reset_all();
+}
+
+void RolloutWorker::set_policy(const std::vector<float>& block, uint64_t version) {
+  if (block.size() != policy_.block().size()) {
+    throw std::invalid_argument("policy block of " + std::to_string(block.size()) +
+                                " floats, the worker's actors have " +
+                                std::to_string(policy_.block().size()));
+  }
+  std::copy(block.begin(), block.end(), policy_.block().begin());
+  policy_.set_version(version);
+}
+
+bool RolloutWorker::at_episode_boundary() const {
+  const int32_t* steps = env_->episode_step();
+  for (int e = 0; e < env_->num_envs(); ++e) {
+    if (steps[e] != 0) return false;
+  }
+  return true;
+}
+
+void RolloutWorker::step(float* rows, bool exploring) {
+  const int m = env_->num_envs();
+  const int n = layout_.n_agents, o = layout_.obs_dim, a = layout_.act_dim;
+  const int w = layout_.row_width();
+  const float* obs = env_->observations();
+  policy_.act(obs, m, exploring, temperature_, rng_, actions_.data());
+  for (int e = 0; e < m; ++e) {
+    float* row = rows + static_cast<size_t>(e) * w;
+    for (int j = 0; j < n; ++j) {
+      std::copy_n(obs + (static_cast<size_t>(j) * m + e) * o, o, row + layout_.obs_offset(j));
+      std::copy_n(actions_.data() + (static_cast<size_t>(j) * m + e) * a, a,
+                  row + layout_.act_offset(j));
+    }
+  }
+  env_->step(actions_.data());
+  const float* next = env_->observations();
+  const float* rew = env_->rewards();
+  const uint8_t* term = env_->terminal();
+  const uint8_t* done = env_->episode_done();
+  const double* metrics = env_->metrics();
+  const int n_metrics = static_cast<int>(env_->spec().metric_names.size());
+  finished_.clear();
+  for (int e = 0; e < m; ++e) {
+    float* row = rows + static_cast<size_t>(e) * w;
+    double mean_reward = 0;
+    for (int j = 0; j < n; ++j) {
+      const float r = rew[static_cast<size_t>(j) * m + e];
+      row[layout_.reward_offset(j)] = r;
+      mean_reward += r;
+      std::copy_n(next + (static_cast<size_t>(j) * m + e) * o, o, row + layout_.next_obs_offset(j));
+    }
+    row[layout_.terminal_offset()] = term[e] ? 1.0f : 0.0f;
+    returns_[e] += mean_reward / n;
+    if (done[e]) {
+      EpisodeResult r;
+      r.episode_return = returns_[e];
+      r.metrics.assign(metrics + static_cast<size_t>(e) * n_metrics,
+                       metrics + static_cast<size_t>(e + 1) * n_metrics);
+      finished_.push_back(std::move(r));
+      returns_[e] = 0;
+    }
+  }
+  if (static_cast<int>(finished_.size()) == m) boundary_env_rng_ = env_->rng_state();
+  env_->reset_done();
+}
+
+void RolloutWorker::restart_from_boundary(const std::vector<uint64_t>& env_rng) {
+  env_->set_rng_state(env_rng);
+  env_->reset_all();
+  std::fill(returns_.begin(), returns_.end(), 0.0);
+}
+
+}  // namespace cimarl

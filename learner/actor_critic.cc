@@ -1,0 +1,294 @@
+#include "learner/actor_critic.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "learner/nn/functions.h"
+#include "learner/state_io.h"
+
+namespace cimarl {
+namespace {
+
+nn::MlpShape mlp(int in, int hidden, int layers, int out) {
+  nn::MlpShape s;
+  s.input = in;
+  s.hidden.assign(layers, hidden);
+  s.output = out;
+  return s;
+}
+
+// Copies `rows` rows starting at `first` of a row-major batch (B x W, so column-major W x B)
+// into dst (column-major rows x B, leading dimension dst.rows()) starting at dst_row.
+void copy_rows(const float* batch, int width, int first, int rows, int n, nn::Matrix& dst,
+               int dst_row) {
+  const nn::ConstMatMap src(batch, width, n);
+  dst.block(dst_row, 0, rows, n) = src.middleRows(first, rows);
+}
+
+}  // namespace
+
+ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
+    : name_(cfg.algorithm()),
+      layout_(layout),
+      scope_(cfg.algorithm() == "ddpg" ? CriticScope::kLocal : CriticScope::kCentralized),
+      batch_(cfg.train().batch_size()),
+      gamma_(cfg.train().gamma()),
+      tau_(cfg.train().tau()),
+      grad_clip_(cfg.train().grad_clip()),
+      actor_reg_(cfg.train().actor_reg()),
+      temperature_(cfg.train().gumbel_temperature()),
+      beta_(cfg.curiosity().beta()) {
+  const bool curious = cfg.algorithm() == "cimaddpg" || cfg.curiosity().enabled();
+  if (curious && scope_ == CriticScope::kLocal) {
+    throw std::invalid_argument("curiosity needs centralized critics; algorithm 'ddpg' has none");
+  }
+  dual_critic_ = curious && cfg.curiosity().dual_critic();
+  const int n = layout.n_agents, o = layout.obs_dim, a = layout.act_dim;
+  critic_in_ = scope_ == CriticScope::kCentralized ? n * (o + a) : o + a;
+  const int hidden = cfg.network().hidden(), layers = cfg.network().layers();
+  critic_net_ = nn::Mlp(mlp(critic_in_, hidden, layers, 1));
+
+  PolicyShape ps{n, o, a, hidden, layers};
+  policy_ = PolicySet(ps, 1);
+  const uint64_t seed = cfg.seed();
+  Rng init = Rng::derive(seed, 0x1001);
+  policy_.init(init);
+
+  nn::AdamOptions actor_opt, critic_opt;
+  actor_opt.lr = cfg.train().actor_lr();
+  critic_opt.lr = cfg.train().critic_lr();
+  const int ap = policy_.params_per_agent(), cp = critic_net_.num_params();
+  const nn::Mlp& actor = policy_.actor();
+  agents_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    Agent& ag = agents_[i];
+    ag.actor_target.assign(policy_.params(i), policy_.params(i) + ap);
+    ag.actor_grad.assign(ap, 0.0f);
+    ag.actor_adam = nn::Adam(ap, actor_opt);
+    for (Critic* c : {&ag.ex, &ag.in}) {
+      if (c == &ag.in && !dual_critic_) break;
+      c->params.resize(cp);
+      critic_net_.init(c->params.data(), init);
+      c->target = c->params;
+      c->grad.assign(cp, 0.0f);
+      c->adam = nn::Adam(cp, critic_opt);
+    }
+    ag.rng = Rng::derive(seed, 0x2000 + i);
+    ag.critic_input.resize(critic_in_, batch_);
+    ag.next_input.resize(critic_in_, batch_);
+    ag.obs.resize(o, batch_);
+    ag.actions.resize(a, batch_);
+    ag.grad_input.resize(critic_in_, batch_);
+    ag.grad_input2.resize(critic_in_, batch_);
+    ag.grad_actions.resize(a, batch_);
+    ag.grad_logits.resize(a, batch_);
+    ag.target_y.resize(batch_);
+    ag.target_y_in.resize(batch_);
+    ag.grad_q.resize(batch_);
+    ag.actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
+    ag.target_actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
+    ag.critic_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
+    ag.critic_in_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
+    ag.target_critic_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
+  }
+  if (curious) {
+    Rng rnd_init = Rng::derive(seed, 0x3001);
+    curiosity_ = std::make_unique<Curiosity>(cfg.curiosity(), layout, batch_, rnd_init);
+  }
+  pool_ = std::make_unique<ThreadPool>(std::min(cfg.train().threads(), n));
+  refresh_metrics();
+}
+
+ActorCritic::~ActorCritic() = default;
+
+int ActorCritic::action_row(int j) const {
+  return scope_ == CriticScope::kCentralized ? layout_.n_agents * layout_.obs_dim +
+                                                   j * layout_.act_dim
+                                             : layout_.obs_dim;
+}
+
+void ActorCritic::update_round(const float* const* batches) {
+  const int n = layout_.n_agents;
+  if (curiosity_) {
+    curiosity_->observe(batches);
+    pool_->run(n, [&](int i) { curiosity_->compute_errors(i, batches[i]); });
+    curiosity_->assign();
+  }
+  pool_->run(n, [&](int i) { update_agent(i, batches[i]); });
+  const int ap = policy_.params_per_agent(), cp = critic_net_.num_params();
+  for (int i = 0; i < n; ++i) {
+    Agent& ag = agents_[i];
+    nn::polyak_update(ag.actor_target.data(), policy_.params(i), ap, tau_);
+    nn::polyak_update(ag.ex.target.data(), ag.ex.params.data(), cp, tau_);
+    if (dual_critic_) nn::polyak_update(ag.in.target.data(), ag.in.params.data(), cp, tau_);
+  }
+  ++updates_;
+  policy_.set_version(static_cast<uint64_t>(updates_));
+  refresh_metrics();
+}
+
+void ActorCritic::update_critic(Agent& ag, Critic& c, const float* target_y, double* loss) {
+  critic_net_.forward(c.params.data(), ag.critic_input.data(), batch_, ag.critic_ws);
+  *loss = nn::mse_loss(ag.critic_ws.output().data(), target_y, batch_, ag.grad_q.data());
+  std::fill(c.grad.begin(), c.grad.end(), 0.0f);
+  critic_net_.backward(c.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.critic_ws,
+                       c.grad.data(), nullptr);
+  nn::clip_grad_norm(c.grad.data(), static_cast<int>(c.grad.size()), grad_clip_);
+  c.adam.step(c.params.data(), c.grad.data());
+}
+
+void ActorCritic::update_agent(int i, const float* rows) {
+  Agent& ag = agents_[i];
+  const int n = layout_.n_agents, o = layout_.obs_dim, a = layout_.act_dim;
+  const int w = layout_.row_width();
+  const bool central = scope_ == CriticScope::kCentralized;
+  const nn::Mlp& actor = policy_.actor();
+  const nn::ConstMatMap batch(rows, w, batch_);
+
+  // Critic inputs: (o, a) as stored and (o', a' from the target actors).
+  const int first = central ? 0 : i, last = central ? n : i + 1;
+  for (int j = first; j < last; ++j) {
+    const int obs_row = central ? j * o : 0;
+    copy_rows(rows, w, layout_.obs_offset(j), o, batch_, ag.critic_input, obs_row);
+    copy_rows(rows, w, layout_.act_offset(j), a, batch_, ag.critic_input, action_row(j));
+    copy_rows(rows, w, layout_.next_obs_offset(j), o, batch_, ag.next_input, obs_row);
+    ag.obs = ag.next_input.block(obs_row, 0, o, batch_);
+    actor.forward(agents_[j].actor_target.data(), ag.obs.data(), batch_, ag.target_actor_ws);
+    nn::gumbel_softmax(ag.target_actor_ws.output().data(), a, batch_, temperature_, ag.rng,
+                       ag.actions.data());
+    ag.next_input.block(action_row(j), 0, a, batch_) = ag.actions;
+  }
+
+  // Targets: y = r + gamma * (1 - terminal) * Q'(o', a').
+  const auto reward = batch.row(layout_.reward_offset(i));
+  const auto terminal = batch.row(layout_.terminal_offset());
+  const float* r_cur = curiosity_ ? curiosity_->curiosity_reward(i) : nullptr;
+  critic_net_.forward(ag.ex.target.data(), ag.next_input.data(), batch_, ag.target_critic_ws);
+  const float* q_next = ag.target_critic_ws.output().data();
+  for (int b = 0; b < batch_; ++b) {
+    const float bootstrap = gamma_ * (1.0f - terminal(b)) * q_next[b];
+    ag.target_y[b] = reward(b) + bootstrap;
+    if (r_cur != nullptr && !dual_critic_) ag.target_y[b] += r_cur[b];  // single-critic ablation
+  }
+  if (dual_critic_) {
+    critic_net_.forward(ag.in.target.data(), ag.next_input.data(), batch_, ag.target_critic_ws);
+    const float* q_in_next = ag.target_critic_ws.output().data();
+    for (int b = 0; b < batch_; ++b) {
+      ag.target_y_in[b] = r_cur[b] + gamma_ * (1.0f - terminal(b)) * q_in_next[b];
+    }
+  }
+  update_critic(ag, ag.ex, ag.target_y.data(), &ag.critic_loss);
+  if (dual_critic_) update_critic(ag, ag.in, ag.target_y_in.data(), &ag.critic_in_loss);
+
+  // Actor: ascend Q_ex (+ beta * Q_in) with a_i a Gumbel-softmax sample of the current
+  // actor and the other agents' actions from the batch.
+  float* params = policy_.params(i);
+  ag.obs = ag.critic_input.block(central ? i * o : 0, 0, o, batch_);
+  actor.forward(params, ag.obs.data(), batch_, ag.actor_ws);
+  const float* logits = ag.actor_ws.output().data();
+  nn::gumbel_softmax(logits, a, batch_, temperature_, ag.rng, ag.actions.data());
+  ag.critic_input.block(action_row(i), 0, a, batch_) = ag.actions;
+
+  const float scale = -1.0f / batch_;
+  critic_net_.forward(ag.ex.params.data(), ag.critic_input.data(), batch_, ag.critic_ws);
+  double q_sum = 0;
+  for (int b = 0; b < batch_; ++b) q_sum += ag.critic_ws.output().data()[b];
+  std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale);
+  critic_net_.backward(ag.ex.params.data(), ag.critic_input.data(), ag.grad_q.data(),
+                       ag.critic_ws, nullptr, ag.grad_input.data());
+  ag.grad_actions = ag.grad_input.block(action_row(i), 0, a, batch_);
+  if (dual_critic_) {
+    critic_net_.forward(ag.in.params.data(), ag.critic_input.data(), batch_, ag.critic_in_ws);
+    for (int b = 0; b < batch_; ++b) q_sum += beta_ * ag.critic_in_ws.output().data()[b];
+    std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale * beta_);
+    critic_net_.backward(ag.in.params.data(), ag.critic_input.data(), ag.grad_q.data(),
+                         ag.critic_in_ws, nullptr, ag.grad_input2.data());
+    ag.grad_actions += ag.grad_input2.block(action_row(i), 0, a, batch_);
+  }
+  nn::softmax_backward(ag.actions.data(), ag.grad_actions.data(), a, batch_, temperature_,
+                       ag.grad_logits.data());
+  // Regularizer actor_reg * mean(logits^2) over all batch x action entries.
+  const float reg_scale = 2.0f * actor_reg_ / (static_cast<float>(batch_) * a);
+  const nn::ConstMatMap logit_map(logits, a, batch_);
+  ag.grad_logits += reg_scale * logit_map;
+  std::fill(ag.actor_grad.begin(), ag.actor_grad.end(), 0.0f);
+  actor.backward(params, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, ag.actor_grad.data(),
+                 nullptr);
+  nn::clip_grad_norm(ag.actor_grad.data(), static_cast<int>(ag.actor_grad.size()), grad_clip_);
+  ag.actor_adam.step(params, ag.actor_grad.data());
+  ag.q_mean = q_sum / batch_;
+  ag.actor_loss = -ag.q_mean + actor_reg_ * logit_map.squaredNorm() / (batch_ * a);
+}
+
+void ActorCritic::refresh_metrics() {
+  metrics_.clear();
+  for (int i = 0; i < layout_.n_agents; ++i) {
+    const std::string p = "agent" + std::to_string(i) + "/";
+    const Agent& ag = agents_[i];
+    metrics_.push_back({p + "critic_loss", ag.critic_loss});
+    if (dual_critic_) metrics_.push_back({p + "critic_in_loss", ag.critic_in_loss});
+    metrics_.push_back({p + "actor_loss", ag.actor_loss});
+    metrics_.push_back({p + "q", ag.q_mean});
+  }
+  if (curiosity_) curiosity_->append_metrics(metrics_);
+}
+
+void ActorCritic::save(proto::LearnerState* out) const {
+  out->set_algorithm(name_);
+  out->set_updates(updates_);
+  out->set_policy_version(policy_.version());
+  const int ap = policy_.params_per_agent();
+  for (int i = 0; i < layout_.n_agents; ++i) {
+    const Agent& ag = agents_[i];
+    const std::string p = "agent" + std::to_string(i) + "/";
+    save_network(out, p + "actor", policy_.params(i), ap, &ag.actor_adam);
+    save_network(out, p + "actor_target", ag.actor_target, nullptr);
+    save_network(out, p + "critic_ex", ag.ex.params, &ag.ex.adam);
+    save_network(out, p + "critic_ex_target", ag.ex.target, nullptr);
+    if (dual_critic_) {
+      save_network(out, p + "critic_in", ag.in.params, &ag.in.adam);
+      save_network(out, p + "critic_in_target", ag.in.target, nullptr);
+    }
+    save_rng(out->mutable_rngs(), p + "noise", ag.rng);
+  }
+  if (curiosity_) curiosity_->save(out);
+}
+
+void ActorCritic::load(const proto::LearnerState& in) {
+  if (in.algorithm() != name_) {
+    throw std::runtime_error("checkpoint is of algorithm '" + in.algorithm() + "', this run is '" +
+                             name_ + "'");
+  }
+  const int ap = policy_.params_per_agent();
+  for (int i = 0; i < layout_.n_agents; ++i) {
+    Agent& ag = agents_[i];
+    const std::string p = "agent" + std::to_string(i) + "/";
+    load_network(in, p + "actor", policy_.params(i), ap, &ag.actor_adam);
+    load_network(in, p + "actor_target", ag.actor_target, nullptr);
+    load_network(in, p + "critic_ex", ag.ex.params, &ag.ex.adam);
+    load_network(in, p + "critic_ex_target", ag.ex.target, nullptr);
+    if (dual_critic_) {
+      load_network(in, p + "critic_in", ag.in.params, &ag.in.adam);
+      load_network(in, p + "critic_in_target", ag.in.target, nullptr);
+    }
+    load_rng(in.rngs(), p + "noise", ag.rng);
+  }
+  if (curiosity_) curiosity_->load(in);
+  updates_ = in.updates();
+  policy_.set_version(in.policy_version());
+  refresh_metrics();
+}
+
+std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
+                                          const TransitionLayout& layout) {
+  const std::string& a = cfg.algorithm();
+  if (a == "ddpg" || a == "maddpg" || a == "cimaddpg") {
+    return std::make_unique<ActorCritic>(cfg, layout);
+  }
+  if (a == "maac") {
+    throw std::invalid_argument("algorithm 'maac' is not implemented yet (attention critic: planned)");
+  }
+  throw std::invalid_argument("unknown algorithm '" + a + "' (known: ddpg, maddpg, cimaddpg)");
+}
+
+}  // namespace cimarl

@@ -1,0 +1,87 @@
+// The MADDPG family of actor-critic learners with Gumbel-softmax actors:
+//   ddpg      critics see the agent's own observation and action, Q_i(o_i, a_i);
+//   maddpg    centralized critics Q_i(o_1..o_N, a_1..a_N);
+//   cimaddpg  maddpg + Curiosity (RND + GCAM) + an intrinsic critic Q_in_i; the actor
+//             ascends Q_ex_i + beta * Q_in_i (paper eq. 7). Ablation: a single critic on
+//             r + r_cur (curiosity.dual_critic = false).
+// Each round draws one batch per agent; the agents' updates are independent within a
+// round (other agents' actions come from the batch), so they run in parallel.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "common/proto/config.pb.h"
+#include "common/random.h"
+#include "common/thread_pool.h"
+#include "learner/algorithm.h"
+#include "learner/curiosity.h"
+#include "learner/nn/mlp.h"
+#include "learner/nn/optim.h"
+
+namespace cimarl {
+
+class ActorCritic final : public Algorithm {
+ public:
+  enum class CriticScope { kLocal, kCentralized };
+
+  ActorCritic(const config::ExperimentConfig& cfg, const TransitionLayout& layout);
+  ~ActorCritic() override;
+
+  std::string name() const override { return name_; }
+  const TransitionLayout& layout() const override { return layout_; }
+  int batch_size() const override { return batch_; }
+  int batches_per_round() const override { return layout_.n_agents; }
+  const PolicySet& policy() const override { return policy_; }
+  void update_round(const float* const* batches) override;
+  int64_t updates() const override { return updates_; }
+  const std::vector<Metric>& metrics() const override { return metrics_; }
+  void save(proto::LearnerState* out) const override;
+  void load(const proto::LearnerState& in) override;
+
+  // Read access for tests and tools.
+  const Curiosity* curiosity() const { return curiosity_.get(); }
+  int critic_input_dim() const { return critic_in_; }
+
+ private:
+  struct Critic {
+    std::vector<float> params, target, grad;
+    nn::Adam adam;
+  };
+  struct Agent {
+    std::vector<float> actor_target, actor_grad;
+    nn::Adam actor_adam;
+    Critic ex;   // extrinsic critic (the only one without curiosity or with a single critic)
+    Critic in;   // intrinsic critic (dual critic only)
+    Rng rng;     // Gumbel noise of this agent's updates
+    // Workspaces, sized once for the batch.
+    nn::Matrix critic_input, next_input, obs, actions, grad_input, grad_input2, grad_actions,
+        grad_logits;
+    std::vector<float> target_y, target_y_in, grad_q;
+    nn::MlpWorkspace actor_ws, target_actor_ws, critic_ws, critic_in_ws, target_critic_ws;
+    double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0;
+  };
+
+  void update_agent(int i, const float* rows);
+  void update_critic(Agent& a, Critic& c, const float* target_y, double* loss);
+  // Row of agent j's action inside a critic input column.
+  int action_row(int j) const;
+  void refresh_metrics();
+
+  std::string name_;
+  TransitionLayout layout_;
+  CriticScope scope_;
+  int batch_;
+  float gamma_, tau_, grad_clip_, actor_reg_, temperature_, beta_;
+  bool dual_critic_;
+  int critic_in_;
+  nn::Mlp critic_net_;
+  PolicySet policy_;  // the actors (current parameters)
+  std::vector<Agent> agents_;
+  std::unique_ptr<Curiosity> curiosity_;
+  std::unique_ptr<ThreadPool> pool_;
+  int64_t updates_ = 0;
+  std::vector<Metric> metrics_;
+};
+
+}  // namespace cimarl

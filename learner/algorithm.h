@@ -1,0 +1,53 @@
+// The algorithm interface: what the trainer, the learner role and the tests drive.
+// An algorithm owns its networks; it consumes sampled batches and produces a PolicySet
+// (the actors) with a version.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/proto/config.pb.h"
+#include "learner/policy.h"
+#include "learner/proto/checkpoint.pb.h"
+#include "replay/transition.h"
+
+namespace cimarl {
+
+// A named scalar reported after each update round (losses, intrinsic rewards, weights).
+struct Metric {
+  std::string name;
+  double value = 0;
+};
+
+class Algorithm {
+ public:
+  virtual ~Algorithm() = default;
+
+  virtual std::string name() const = 0;
+  virtual const TransitionLayout& layout() const = 0;
+  virtual int batch_size() const = 0;
+  // Batches one round consumes (one per agent for the MADDPG family).
+  virtual int batches_per_round() const = 0;
+
+  // The current actors; version() is bumped by every update round.
+  virtual const PolicySet& policy() const = 0;
+
+  // One update round. batches[k] points to batch_size() rows (row-major, layout().row_width()
+  // floats each) for the k-th batch of the round.
+  virtual void update_round(const float* const* batches) = 0;
+  virtual int64_t updates() const = 0;
+
+  // Metrics of the last round, in a fixed order with fixed names.
+  virtual const std::vector<Metric>& metrics() const = 0;
+
+  virtual void save(proto::LearnerState* out) const = 0;
+  // Throws std::runtime_error when the state does not fit this algorithm's shapes.
+  virtual void load(const proto::LearnerState& in) = 0;
+};
+
+// Makes the algorithm cfg.algorithm() for the given transition layout.
+std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
+                                          const TransitionLayout& layout);
+
+}  // namespace cimarl

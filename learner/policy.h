@@ -1,0 +1,62 @@
+// The agents' actors: what a rollout worker needs to act and what the learner broadcasts.
+// All actors' parameters live in one contiguous block (agent after agent), so a policy
+// update on the wire is one block, one version and one checksum.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "common/random.h"
+#include "learner/nn/mlp.h"
+
+namespace cimarl {
+
+struct PolicyShape {
+  int n_agents = 0;
+  int obs_dim = 0;
+  int act_dim = 0;
+  int hidden = 64;
+  int layers = 2;
+
+  nn::MlpShape actor_shape() const;
+};
+
+class PolicySet {
+ public:
+  PolicySet() = default;
+  // `max_batch`: the most observations one act() call handles per agent.
+  PolicySet(PolicyShape shape, int max_batch);
+
+  const PolicyShape& shape() const { return shape_; }
+  const nn::Mlp& actor() const { return actor_; }
+  int params_per_agent() const { return actor_.num_params(); }
+  int num_params() const { return static_cast<int>(params_.size()); }
+  float* params(int agent = 0) { return params_.data() + agent * params_per_agent(); }
+  const float* params(int agent = 0) const {
+    return params_.data() + agent * params_per_agent();
+  }
+  std::vector<float>& block() { return params_; }
+  const std::vector<float>& block() const { return params_; }
+
+  uint64_t version() const { return version_; }
+  void set_version(uint64_t v) { version_ = v; }
+
+  // Fills every actor with a fresh initialisation.
+  void init(Rng& rng);
+
+  // Chooses actions for `batch` observations of every agent.
+  // obs: [agent][batch][obs_dim]; actions: [agent][batch][act_dim].
+  // explore: a soft Gumbel-softmax sample (temperature `temperature`) as in training;
+  // otherwise softmax(logits), the evaluation protocol's noise-free action.
+  void act(const float* obs, int batch, bool explore, float temperature, Rng& rng,
+           float* actions);
+
+ private:
+  PolicyShape shape_;
+  nn::Mlp actor_;
+  std::vector<float> params_;
+  uint64_t version_ = 0;
+  nn::MlpWorkspace ws_;
+};
+
+}  // namespace cimarl

@@ -1,0 +1,252 @@
+#include "learner/trainer.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include <spdlog/spdlog.h>
+
+#include "common/config.h"
+#include "common/files.h"
+#include "learner/checkpoint.h"
+#include "learner/state_io.h"
+
+namespace cimarl {
+namespace {
+
+constexpr uint64_t kWorkerStream = 0x4001, kSampleStream = 0x5001;
+constexpr int kKeepCheckpoints = 3;
+
+std::string replay_snapshot_path(const std::string& run_dir) { return run_dir + "/replay.snapshot"; }
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+Trainer::Trainer(const config::ExperimentConfig& cfg, TrainerOptions options)
+    : opt_(std::move(options)) {
+  init(cfg);
+  if (opt_.write_files) {
+    make_dirs(opt_.run_dir);
+    write_file_atomic(opt_.run_dir + "/config.pbtxt", to_text(cfg_));
+  }
+}
+
+Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& cfg,
+                 TrainerOptions options)
+    : opt_(std::move(options)) {
+  init(cfg);
+  algorithm_->load(ckpt.learner());
+  episodes_ = ckpt.episodes();
+  env_steps_ = ckpt.env_steps();
+  steps_since_update_ = ckpt.steps_since_update();
+  load_rng(ckpt.rngs(), "rollout", worker_->rng());
+  load_rng(ckpt.rngs(), "sample", sample_rng_);
+  worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
+  worker_->restart_from_boundary({ckpt.env_rng().begin(), ckpt.env_rng().end()});
+  const std::string snap = replay_snapshot_path(opt_.run_dir);
+  bool restored = false;
+  if (std::filesystem::exists(snap)) {
+    try {
+      ReplayBuffer probe(replay_->layout(), replay_->capacity());
+      probe.restore(read_file(snap), snap);
+      if (probe.total_added() == ckpt.replay_total_added()) {
+        replay_->restore(read_file(snap), snap);
+        restored = true;
+      } else {
+        spdlog::warn("{}: holds {} transitions ever added, the checkpoint expects {}; not used",
+                     snap, probe.total_added(), ckpt.replay_total_added());
+      }
+    } catch (const std::exception& e) {
+      spdlog::warn("replay snapshot refused: {}", e.what());
+    }
+  }
+  if (!restored) spdlog::warn("resuming with an empty replay buffer (warm-up starts again)");
+  next_log_ = (episodes_ / cfg_.train().log_every_episodes() + 1) * cfg_.train().log_every_episodes();
+  next_checkpoint_ = (episodes_ / cfg_.train().checkpoint_every_episodes() + 1) *
+                     cfg_.train().checkpoint_every_episodes();
+  spdlog::info("resumed at episode {}, {} env steps, {} updates, replay {}", episodes_, env_steps_,
+               algorithm_->updates(), replay_->size());
+}
+
+void Trainer::init(const config::ExperimentConfig& cfg) {
+  cfg_ = cfg;
+  sim::EnvOptions eo;
+  eo.scenario = cfg.scenario();
+  eo.num_envs = cfg.rollout().envs();
+  eo.seed = cfg.seed();
+  eo.threads = cfg.rollout().threads();
+  auto env = sim::make_env(eo);
+  const sim::EnvSpec spec = env->spec();
+  const TransitionLayout layout{spec.n_agents, spec.obs_dim, spec.act_dim};
+  PolicyShape ps{spec.n_agents, spec.obs_dim, spec.act_dim, cfg.network().hidden(),
+                 cfg.network().layers()};
+  worker_ = std::make_unique<RolloutWorker>(std::move(env), ps, cfg.train().gumbel_temperature(),
+                                            Rng::derive(cfg.seed(), kWorkerStream));
+  algorithm_ = make_algorithm(cfg, layout);
+  worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
+  replay_ = std::make_unique<ReplayBuffer>(layout, cfg.train().replay_capacity());
+  sample_rng_ = Rng::derive(cfg.seed(), kSampleStream);
+  warmup_ = cfg.train().warmup_transitions() >= 0
+                ? cfg.train().warmup_transitions()
+                : static_cast<int64_t>(cfg.train().batch_size()) * spec.episode_length;
+  rows_.resize(static_cast<size_t>(worker_->num_envs()) * layout.row_width());
+  const int nb = algorithm_->batches_per_round(), bs = algorithm_->batch_size();
+  batches_.assign(nb, std::vector<float>(static_cast<size_t>(bs) * layout.row_width()));
+  for (auto& b : batches_) batch_ptrs_.push_back(b.data());
+  indices_.resize(bs);
+  for (size_t i = 0; i < spec.metric_names.size(); ++i) {
+    if (spec.metric_names[i] == "coverage") coverage_index_ = static_cast<int>(i);
+    if (spec.metric_names[i] == "distance") distance_index_ = static_cast<int>(i);
+  }
+  next_log_ = cfg.train().log_every_episodes();
+  next_checkpoint_ = cfg.train().checkpoint_every_episodes();
+}
+
+Trainer::~Trainer() {
+  if (csv_ != nullptr) std::fclose(csv_);
+}
+
+void Trainer::maybe_update() {
+  while (steps_since_update_ >= cfg_.train().steps_per_update()) {
+    steps_since_update_ -= cfg_.train().steps_per_update();
+    if (replay_->size() < warmup_) continue;
+    for (int u = 0; u < cfg_.train().updates_per_round(); ++u) {
+      for (size_t k = 0; k < batches_.size(); ++k) {
+        replay_->sample_indices(sample_rng_, algorithm_->batch_size(), indices_.data());
+        replay_->gather(indices_.data(), algorithm_->batch_size(), batches_[k].data());
+      }
+      algorithm_->update_round(batch_ptrs_.data());
+    }
+    worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
+  }
+}
+
+void Trainer::step_once() {
+  worker_->step(rows_.data());
+  replay_->add(rows_.data(), worker_->num_envs());
+  env_steps_ += worker_->num_envs();
+  steps_since_update_ += worker_->num_envs();
+  for (const auto& ep : worker_->finished()) {
+    ++episodes_;
+    sum_return_ += ep.episode_return;
+    const double cov = coverage_index_ >= 0 ? ep.metrics[coverage_index_] : 0.0;
+    sum_coverage_ += cov;
+    sum_distance_ += distance_index_ >= 0 ? ep.metrics[distance_index_] : 0.0;
+    ++logged_episodes_;
+    // Exponential averages over roughly the last 100 episodes for the progress line.
+    recent_return_ += 0.01 * (ep.episode_return - recent_return_);
+    recent_coverage_ += 0.01 * (cov - recent_coverage_);
+  }
+  maybe_update();
+}
+
+void Trainer::run_until_updates(int64_t updates) {
+  while (algorithm_->updates() < updates) step_once();
+}
+
+void Trainer::run(int64_t total_episodes) {
+  start_ = last_progress_ = std::chrono::steady_clock::now();
+  progress_steps_ = env_steps_;
+  progress_updates_ = algorithm_->updates();
+  if (opt_.write_files && csv_ == nullptr) {
+    const std::string path = opt_.run_dir + "/metrics.csv";
+    const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
+    csv_ = std::fopen(path.c_str(), "a");
+    if (csv_ == nullptr) throw std::runtime_error(path + ": cannot open for appending");
+    if (fresh) {
+      std::fprintf(csv_, "episode,env_steps,updates,wall_s,return,coverage,distance");
+      for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%s", m.name.c_str());
+      std::fprintf(csv_, "\n");
+    }
+  }
+  while (episodes_ < total_episodes) {
+    step_once();
+    if (!worker_->at_episode_boundary()) continue;
+    if (episodes_ >= next_log_) {
+      log_metrics(false);
+      while (next_log_ <= episodes_) next_log_ += cfg_.train().log_every_episodes();
+    }
+    if (opt_.write_files && episodes_ >= next_checkpoint_ && episodes_ < total_episodes) {
+      save(false);
+      while (next_checkpoint_ <= episodes_) next_checkpoint_ += cfg_.train().checkpoint_every_episodes();
+    }
+    if (opt_.progress && seconds_since(last_progress_) > 0.5) print_progress(false);
+    if (opt_.stop != nullptr && opt_.stop->load()) {
+      spdlog::info("stop requested: saving at episode {}", episodes_);
+      break;
+    }
+  }
+  if (logged_episodes_ > 0) log_metrics(true);
+  if (opt_.progress) print_progress(true);
+  if (opt_.write_files) save(true);
+}
+
+void Trainer::log_metrics(bool /*force*/) {
+  if (csv_ == nullptr || logged_episodes_ == 0) return;
+  const double n = static_cast<double>(logged_episodes_);
+  std::fprintf(csv_, "%lld,%lld,%lld,%.3f,%.6g,%.6g,%.6g", static_cast<long long>(episodes_),
+               static_cast<long long>(env_steps_), static_cast<long long>(algorithm_->updates()),
+               wall_offset_s_ + seconds_since(start_), sum_return_ / n, sum_coverage_ / n,
+               sum_distance_ / n);
+  for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%.6g", m.value);
+  std::fprintf(csv_, "\n");
+  std::fflush(csv_);
+  sum_return_ = sum_coverage_ = sum_distance_ = 0;
+  logged_episodes_ = 0;
+}
+
+void Trainer::print_progress(bool final_line) {
+  const double dt = std::max(1e-9, seconds_since(last_progress_));
+  const double sps = (env_steps_ - progress_steps_) / dt;
+  const double ups = (algorithm_->updates() - progress_updates_) / dt;
+  double r_int = 0;
+  for (const auto& m : algorithm_->metrics()) {
+    if (m.name == "intrinsic/global_raw") r_int = m.value;
+  }
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  std::fprintf(stderr,
+               "%s[train] %s %s | ep %lld/%lld | %.0f steps/s | %.1f upd/s | return %.2f | "
+               "coverage %.2f | r_int %.3f%s",
+               tty ? "\r" : "", cfg_.algorithm().c_str(), cfg_.scenario().c_str(),
+               static_cast<long long>(episodes_), static_cast<long long>(cfg_.train().episodes()),
+               sps, ups, recent_return_, recent_coverage_, r_int,
+               (final_line || !tty) ? "\n" : "   ");
+  std::fflush(stderr);
+  last_progress_ = std::chrono::steady_clock::now();
+  progress_steps_ = env_steps_;
+  progress_updates_ = algorithm_->updates();
+}
+
+proto::Checkpoint Trainer::make_checkpoint() const {
+  proto::Checkpoint c;
+  c.set_format_version(1);
+  c.set_config_text(to_text(cfg_));
+  c.set_scenario(cfg_.scenario());
+  c.set_algorithm(cfg_.algorithm());
+  c.set_episodes(episodes_);
+  c.set_env_steps(env_steps_);
+  c.set_steps_since_update(steps_since_update_);
+  c.set_replay_total_added(replay_->total_added());
+  algorithm_->save(c.mutable_learner());
+  save_rng(c.mutable_rngs(), "rollout", worker_->rng());
+  save_rng(c.mutable_rngs(), "sample", sample_rng_);
+  const auto& env_rng = worker_->boundary_env_rng();
+  c.mutable_env_rng()->Add(env_rng.begin(), env_rng.end());
+  return c;
+}
+
+void Trainer::save(bool with_replay) {
+  if (!worker_->at_episode_boundary()) {
+    throw std::logic_error("checkpoints are taken at episode boundaries only");
+  }
+  make_dirs(checkpoint_dir(opt_.run_dir));
+  if (with_replay) write_file_atomic(replay_snapshot_path(opt_.run_dir), replay_->serialize());
+  write_checkpoint(checkpoint_path(opt_.run_dir, episodes_), make_checkpoint());
+  prune_checkpoints(opt_.run_dir, kKeepCheckpoints);
+}
+
+}  // namespace cimarl

@@ -1,0 +1,85 @@
+// Single-process training: a RolloutWorker feeding a ReplayBuffer feeding an Algorithm,
+// on the schedule of ALGORITHMS.md (one update round per steps_per_update env steps after
+// warm-up), with metrics to CSV, checkpoints and exact resume.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "actor/rollout.h"
+#include "common/proto/config.pb.h"
+#include "learner/algorithm.h"
+#include "learner/proto/checkpoint.pb.h"
+#include "replay/replay_buffer.h"
+
+namespace cimarl {
+
+struct TrainerOptions {
+  std::string run_dir;                   // created if missing
+  bool progress = true;                  // live progress line on stderr
+  const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT) to stop at the next boundary
+  bool write_files = true;               // false: no CSV, checkpoints or snapshot (tests)
+};
+
+class Trainer {
+ public:
+  // A new run.
+  Trainer(const config::ExperimentConfig& cfg, TrainerOptions options);
+  // Resumes from `ckpt` (and the replay snapshot beside it when it matches).
+  Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& cfg,
+          TrainerOptions options);
+  ~Trainer();
+
+  // Trains until `total_episodes` episodes are done, or a stop is requested. Writes a
+  // checkpoint (and replay snapshot) at the end.
+  void run(int64_t total_episodes);
+
+  // Trains exactly until the next update round has been done (tests of resume).
+  void run_until_updates(int64_t updates);
+
+  const Algorithm& algorithm() const { return *algorithm_; }
+  const ReplayBuffer& replay() const { return *replay_; }
+  int64_t episodes() const { return episodes_; }
+  int64_t env_steps() const { return env_steps_; }
+  const config::ExperimentConfig& config() const { return cfg_; }
+
+  proto::Checkpoint make_checkpoint() const;
+  // Writes the checkpoint for the current episode count (+ replay snapshot if asked).
+  void save(bool with_replay);
+
+ private:
+  void init(const config::ExperimentConfig& cfg);
+  void step_once();
+  void maybe_update();
+  void log_metrics(bool force);
+  void print_progress(bool final_line);
+
+  config::ExperimentConfig cfg_;
+  TrainerOptions opt_;
+  std::unique_ptr<RolloutWorker> worker_;
+  std::unique_ptr<ReplayBuffer> replay_;
+  std::unique_ptr<Algorithm> algorithm_;
+  Rng sample_rng_;
+  int64_t warmup_ = 0;
+  int64_t episodes_ = 0, env_steps_ = 0, steps_since_update_ = 0;
+  int64_t next_log_ = 0, next_checkpoint_ = 0;
+  std::vector<float> rows_;
+  std::vector<std::vector<float>> batches_;
+  std::vector<const float*> batch_ptrs_;
+  std::vector<int64_t> indices_;
+  // Episode summaries since the last CSV line and over a recent window for progress.
+  double sum_return_ = 0, sum_coverage_ = 0, sum_distance_ = 0;
+  int64_t logged_episodes_ = 0;
+  double recent_return_ = 0, recent_coverage_ = 0;
+  int coverage_index_ = -1, distance_index_ = -1;
+  std::FILE* csv_ = nullptr;
+  std::chrono::steady_clock::time_point start_, last_progress_;
+  int64_t progress_steps_ = 0, progress_updates_ = 0;
+  double wall_offset_s_ = 0;
+};
+
+}  // namespace cimarl

@@ -1,0 +1,118 @@
+#include "replay/replay_buffer.h"
+
+#include <cstring>
+#include <stdexcept>
+
+#include "common/checksum.h"
+
+namespace cimarl {
+
+ReplayBuffer::ReplayBuffer(TransitionLayout layout, int64_t capacity)
+    : layout_(layout), width_(layout.row_width()), capacity_(capacity) {
+  if (capacity <= 0) {
+    throw std::invalid_argument("replay capacity " + std::to_string(capacity) + " must be > 0");
+  }
+  if (layout.n_agents <= 0 || layout.obs_dim <= 0 || layout.act_dim <= 0) {
+    throw std::invalid_argument("replay layout needs positive agents, obs and action sizes");
+  }
+  data_.reset(new float[static_cast<size_t>(capacity) * static_cast<size_t>(width_)]);
+}
+
+void ReplayBuffer::add(const float* rows, int64_t count) {
+  while (count > 0) {
+    const int64_t chunk = std::min(count, capacity_ - next_);
+    std::memcpy(data_.get() + next_ * width_, rows,
+                static_cast<size_t>(chunk) * width_ * sizeof(float));
+    rows += chunk * width_;
+    count -= chunk;
+    next_ = (next_ + chunk) % capacity_;
+    size_ = std::min(capacity_, size_ + chunk);
+    total_added_ += chunk;
+  }
+}
+
+void ReplayBuffer::sample_indices(Rng& rng, int count, int64_t* indices) const {
+  const auto n = static_cast<uint64_t>(size_);
+  for (int i = 0; i < count; ++i) indices[i] = static_cast<int64_t>(rng.below(n));
+}
+
+void ReplayBuffer::gather(const int64_t* indices, int count, float* out) const {
+  for (int i = 0; i < count; ++i) {
+    std::memcpy(out + static_cast<size_t>(i) * width_, row(indices[i]), width_ * sizeof(float));
+  }
+}
+
+namespace {
+
+constexpr uint64_t kSnapshotMagic = 0x31505243414d4943ull;  // "CIMACRP1"
+
+struct SnapshotHeader {
+  uint64_t magic;
+  int32_t n_agents, obs_dim, act_dim, width;
+  int64_t capacity, size, next, total_added;
+  uint32_t crc;  // over the rows
+  uint32_t header_crc;  // over the fields above
+};
+
+}  // namespace
+
+std::string ReplayBuffer::serialize() const {
+  SnapshotHeader h{};
+  h.magic = kSnapshotMagic;
+  h.n_agents = layout_.n_agents;
+  h.obs_dim = layout_.obs_dim;
+  h.act_dim = layout_.act_dim;
+  h.width = width_;
+  h.capacity = capacity_;
+  h.size = size_;
+  h.next = next_;
+  h.total_added = total_added_;
+  const size_t body = static_cast<size_t>(size_) * width_ * sizeof(float);
+  h.crc = crc32c(data_.get(), body);
+  h.header_crc = crc32c(&h, offsetof(SnapshotHeader, header_crc));
+  std::string out(sizeof(h) + body, '\0');
+  std::memcpy(out.data(), &h, sizeof(h));
+  std::memcpy(out.data() + sizeof(h), data_.get(), body);
+  return out;
+}
+
+void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) {
+  SnapshotHeader h{};
+  if (bytes.size() < sizeof(h)) {
+    throw std::runtime_error(origin + ": replay snapshot truncated (" +
+                             std::to_string(bytes.size()) + " bytes, header needs " +
+                             std::to_string(sizeof(h)) + ")");
+  }
+  std::memcpy(&h, bytes.data(), sizeof(h));
+  if (h.magic != kSnapshotMagic) throw std::runtime_error(origin + ": not a replay snapshot");
+  if (h.header_crc != crc32c(&h, offsetof(SnapshotHeader, header_crc))) {
+    throw std::runtime_error(origin + ": replay snapshot header corrupted (checksum mismatch)");
+  }
+  const TransitionLayout stored{h.n_agents, h.obs_dim, h.act_dim};
+  if (stored != layout_) {
+    throw std::runtime_error(origin + ": replay snapshot layout (agents " +
+                             std::to_string(h.n_agents) + ", obs " + std::to_string(h.obs_dim) +
+                             ", act " + std::to_string(h.act_dim) + ") differs from this run's");
+  }
+  if (h.size < 0 || h.size > capacity_ || h.size > h.capacity || h.next < 0 ||
+      h.next >= std::max<int64_t>(h.capacity, 1)) {
+    throw std::runtime_error(origin + ": replay snapshot counters invalid or above capacity " +
+                             std::to_string(capacity_));
+  }
+  const size_t body = static_cast<size_t>(h.size) * width_ * sizeof(float);
+  if (bytes.size() != sizeof(h) + body) {
+    throw std::runtime_error(origin + ": replay snapshot truncated or padded (" +
+                             std::to_string(bytes.size()) + " bytes, expected " +
+                             std::to_string(sizeof(h) + body) + ")");
+  }
+  if (crc32c(bytes.data() + sizeof(h), body) != h.crc) {
+    throw std::runtime_error(origin + ": replay snapshot corrupted (checksum mismatch)");
+  }
+  std::memcpy(data_.get(), bytes.data() + sizeof(h), body);
+  size_ = h.size;
+  // A snapshot from a buffer of another capacity restarts the ring after its rows.
+  next_ = (h.capacity == capacity_) ? h.next : (size_ % capacity_);
+  total_added_ = h.total_added;
+}
+
+}  // namespace cimarl

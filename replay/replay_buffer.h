@@ -1,0 +1,52 @@
+// Ring buffer of transitions with uniform sampling with replacement.
+// Storage is one preallocated block of capacity x row_width floats; neither add nor
+// sample allocates.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "common/random.h"
+#include "replay/transition.h"
+
+namespace cimarl {
+
+class ReplayBuffer {
+ public:
+  ReplayBuffer(TransitionLayout layout, int64_t capacity);
+
+  const TransitionLayout& layout() const { return layout_; }
+  int64_t capacity() const { return capacity_; }
+  int64_t size() const { return size_; }
+  // Transitions ever added (including those overwritten since).
+  int64_t total_added() const { return total_added_; }
+
+  // Appends `count` rows (layout().row_width() floats each); the oldest are overwritten.
+  void add(const float* rows, int64_t count);
+
+  // Draws `count` indices uniformly with replacement from [0, size()).
+  void sample_indices(Rng& rng, int count, int64_t* indices) const;
+
+  // The stored row at `index` (0 <= index < size()).
+  const float* row(int64_t index) const { return data_.get() + index * width_; }
+
+  // Copies rows `indices` into `out` as row-major count x row_width.
+  void gather(const int64_t* indices, int count, float* out) const;
+
+  // Serialises the contents (layout, counters, rows) with a checksum; restore() verifies
+  // the checksum and the layout and throws std::runtime_error naming `origin` otherwise.
+  std::string serialize() const;
+  void restore(const std::string& bytes, const std::string& origin);
+
+ private:
+  TransitionLayout layout_;
+  int width_;
+  int64_t capacity_;
+  int64_t size_ = 0;
+  int64_t next_ = 0;
+  int64_t total_added_ = 0;
+  std::unique_ptr<float[]> data_;  // uninitialised: pages are touched as rows arrive
+};
+
+}  // namespace cimarl
