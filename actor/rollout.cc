@@ -21,7 +21,7 @@ RolloutWorker::RolloutWorker(std::unique_ptr<sim::VectorEnv> env, const PolicySh
   env_->reset_all();
 }
 
-void RolloutWorker::set_policy(const std::vector<float>& block, uint64_t version) {
+void RolloutWorker::set_policy(const nn::Params& block, uint64_t version) {
   if (block.size() != policy_.block().size()) {
     throw std::invalid_argument("policy block of " + std::to_string(block.size()) +
                                 " floats, the worker's actors have " +

@@ -30,7 +30,7 @@ class RolloutWorker {
   PolicySet& policy() { return policy_; }
 
   // Replaces the actors' parameters (same shapes) and their version.
-  void set_policy(const std::vector<float>& block, uint64_t version);
+  void set_policy(const nn::Params& block, uint64_t version);
 
   // Steps every env once; writes num_envs() rows into `rows` (row_width() floats each).
   // exploring: Gumbel-softmax samples; otherwise softmax(logits) (evaluation).

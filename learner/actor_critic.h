@@ -45,11 +45,11 @@ class ActorCritic final : public Algorithm {
 
  private:
   struct Critic {
-    std::vector<float> params, target, grad;
+    nn::Params params, target, grad;
     nn::Adam adam;
   };
   struct Agent {
-    std::vector<float> actor_target, actor_grad;
+    nn::Params actor_target, actor_grad;
     nn::Adam actor_adam;
     Critic ex;   // extrinsic critic (the only one without curiosity or with a single critic)
     Critic in;   // intrinsic critic (dual critic only)

@@ -61,7 +61,7 @@ class Curiosity {
   struct Model {
     int input_offset;  // first row of its input inside a transition row
     int input_dim;
-    std::vector<float> target, predictor;
+    nn::Params target, predictor;
     nn::Adam adam;
     RunningMeanStd input_stats;
     RunningMeanStd error_stats;
@@ -71,7 +71,7 @@ class Curiosity {
     nn::MlpWorkspace target_ws, predictor_ws;  // sized for the largest model
     nn::Matrix grad_out;
     std::vector<float> errors;                 // num_models x batch
-    std::vector<std::vector<float>> grads;     // per model predictor gradient
+    std::vector<nn::Params> grads;     // per model predictor gradient
     std::vector<float> r_cur, weights;         // batch each
   };
 
@@ -83,7 +83,7 @@ class Curiosity {
   std::vector<nn::Mlp> nets_;  // per model (global shape differs from the individual ones)
   std::vector<Model> models_;
   std::vector<Slot> slots_;
-  std::vector<float> grad_sum_;
+  nn::Params grad_sum_;
   // Last-round summaries for metrics.
   std::vector<double> raw_mean_, norm_mean_, weight_mean_, r_cur_mean_;
 };

@@ -31,7 +31,7 @@ void mean_std(const std::vector<double>& v, double* mean, double* std) {
 
 }  // namespace
 
-EvalResult evaluate(const config::ExperimentConfig& cfg, const std::vector<float>& policy_block,
+EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& policy_block,
                     int episodes, uint64_t seed) {
   if (episodes <= 0) throw std::invalid_argument("--episodes must be > 0");
   sim::EnvOptions eo;

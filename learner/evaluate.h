@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/proto/config.pb.h"
+#include "learner/nn/mlp.h"
 
 namespace cimarl {
 
@@ -21,7 +22,7 @@ struct EvalResult {
 
 // Runs `episodes` test episodes of cfg.scenario() with the actors in `policy_block` on
 // random streams of `seed` that training never uses.
-EvalResult evaluate(const config::ExperimentConfig& cfg, const std::vector<float>& policy_block,
+EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& policy_block,
                     int episodes, uint64_t seed);
 
 // One JSON object with keys scenario, algorithm, episodes, coverage_mean, coverage_std,

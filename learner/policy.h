@@ -35,8 +35,8 @@ class PolicySet {
   const float* params(int agent = 0) const {
     return params_.data() + agent * params_per_agent();
   }
-  std::vector<float>& block() { return params_; }
-  const std::vector<float>& block() const { return params_; }
+  nn::Params& block() { return params_; }
+  const nn::Params& block() const { return params_; }
 
   uint64_t version() const { return version_; }
   void set_version(uint64_t v) { version_ = v; }
@@ -54,7 +54,7 @@ class PolicySet {
  private:
   PolicyShape shape_;
   nn::Mlp actor_;
-  std::vector<float> params_;
+  nn::Params params_;
   uint64_t version_ = 0;
   nn::MlpWorkspace ws_;
 };

@@ -36,7 +36,7 @@ void save_network(proto::LearnerState* out, const std::string& name, const float
 }
 
 void save_network(proto::LearnerState* out, const std::string& name,
-                  const std::vector<float>& params, const nn::Adam* adam) {
+                  const nn::Params& params, const nn::Adam* adam) {
   save_network(out, name, params.data(), static_cast<int>(params.size()), adam);
 }
 
@@ -55,7 +55,7 @@ void load_network(const proto::LearnerState& in, const std::string& name, float*
 }
 
 void load_network(const proto::LearnerState& in, const std::string& name,
-                  std::vector<float>& params, nn::Adam* adam) {
+                  nn::Params& params, nn::Adam* adam) {
   load_network(in, name, params.data(), static_cast<int>(params.size()), adam);
 }
 

@@ -13,9 +13,9 @@
 namespace cimarl {
 
 void save_network(proto::LearnerState* out, const std::string& name,
-                  const std::vector<float>& params, const nn::Adam* adam);
+                  const nn::Params& params, const nn::Adam* adam);
 void load_network(const proto::LearnerState& in, const std::string& name,
-                  std::vector<float>& params, nn::Adam* adam);
+                  nn::Params& params, nn::Adam* adam);
 // Same for a network whose parameters live in caller memory of `n` floats.
 void load_network(const proto::LearnerState& in, const std::string& name, float* params, int n,
                   nn::Adam* adam);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/StdVector>
 
 #include "common/random.h"
 
@@ -21,6 +22,10 @@ using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic>;  // column-
 using MatMap = Eigen::Map<Matrix>;
 using ConstMatMap = Eigen::Map<const Matrix>;
 using Vector = Eigen::Matrix<float, Eigen::Dynamic, 1>;
+// Parameter, gradient and optimiser-state blocks. Aligned to Eigen's packet size so that
+// vectorised loops never start with a scalar prologue whose length depends on where the
+// block happens to sit: results are then bit-identical for any two copies of a network.
+using Params = std::vector<float, Eigen::aligned_allocator<float>>;
 
 enum class Activation { kIdentity, kRelu, kLeakyRelu };
 

@@ -45,7 +45,7 @@ void Adam::step(float* params, const float* grads) {
   p -= step_size * m / (v.sqrt() / sqrt_bc2 + eps);
 }
 
-void Adam::set_state(int64_t steps, const std::vector<float>& m, const std::vector<float>& v) {
+void Adam::set_state(int64_t steps, const Params& m, const Params& v) {
   if (steps < 0) {
     throw std::invalid_argument("Adam::set_state steps must not be negative, got " +
                                 std::to_string(steps));

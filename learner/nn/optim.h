@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "learner/nn/mlp.h"
+
 namespace cimarl::nn {
 
 struct AdamOptions {
@@ -28,13 +30,13 @@ class Adam {
   int64_t steps() const { return t_; }
 
   // State for checkpoints.
-  const std::vector<float>& first_moment() const { return m_; }
-  const std::vector<float>& second_moment() const { return v_; }
-  void set_state(int64_t steps, const std::vector<float>& m, const std::vector<float>& v);
+  const Params& first_moment() const { return m_; }
+  const Params& second_moment() const { return v_; }
+  void set_state(int64_t steps, const Params& m, const Params& v);
 
  private:
   AdamOptions options_;
-  std::vector<float> m_, v_;
+  Params m_, v_;
   int64_t t_ = 0;
 };
 

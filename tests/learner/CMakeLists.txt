@@ -5,3 +5,10 @@ cimarl_test(nn_test
   SOURCES nn_mlp_test.cc nn_functions_test.cc nn_optim_test.cc nn_no_alloc_test.cc
   LIBS cimarl_nn)
 # --- end nn -------------------------------------------------------------------------------
+
+# --- algorithms ---------------------------------------------------------------------------
+cimarl_test(learner_test
+  SOURCES curiosity_test.cc checkpoint_test.cc actor_critic_test.cc
+  LIBS cimarl_learner)
+cimarl_test(trainer_test SOURCES trainer_test.cc LIBS cimarl_trainer)
+# --- end algorithms -----------------------------------------------------------------------

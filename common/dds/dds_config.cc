@@ -1,0 +1,174 @@
+#include "common/dds/dds_config.h"
+
+#include <cstdlib>
+#include <regex>
+#include <sstream>
+
+#include "common/dds/error.h"
+#include "common/files.h"
+
+namespace cimarl::dds {
+namespace {
+
+constexpr int kMaxParticipantIndex = 120;  // ports of 120 participants fit a domain's 250
+
+void validate_max_participants(int max_participants) {
+  if (max_participants < 1 || max_participants > kMaxParticipantIndex) {
+    throw DdsError("max participants must be in 1.." + std::to_string(kMaxParticipantIndex) +
+                   ", got " + std::to_string(max_participants));
+  }
+}
+
+// Interface and host names end up in XML attributes: refuse anything needing escapes.
+void validate_xml_token(const std::string& value, const std::string& field) {
+  if (value.empty()) throw DdsError(field + " is empty");
+  for (const char c : value) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' ||
+                    c == '_' || c == ':' || c == '%';
+    if (!ok) throw DdsError(field + " '" + value + "' contains the character '" + c + "'");
+  }
+}
+
+std::string config_xml(const std::string& interface_name, const std::vector<std::string>& peers,
+                       int max_participants, const TransportTuning& tuning) {
+  std::ostringstream xml;
+  xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      << "<CycloneDDS xmlns=\"https://cdds.io/config\">\n"
+      << "  <Domain id=\"any\">\n"
+      << "    <General>\n"
+      << "      <Interfaces><NetworkInterface name=\"" << interface_name << "\"/></Interfaces>\n"
+      << "      <AllowMulticast>false</AllowMulticast>\n"
+      << "      <MaxMessageSize>" << tuning.max_message_size << "B</MaxMessageSize>\n"
+      << "      <FragmentSize>" << tuning.fragment_size << "B</FragmentSize>\n"
+      << "    </General>\n"
+      << "    <Discovery>\n"
+      << "      <ParticipantIndex>auto</ParticipantIndex>\n"
+      << "      <MaxAutoParticipantIndex>" << max_participants << "</MaxAutoParticipantIndex>\n"
+      << "      <Peers>\n";
+  for (const auto& peer : peers) xml << "        <Peer address=\"" << peer << "\"/>\n";
+  xml << "      </Peers>\n"
+      << "    </Discovery>\n"
+      << "    <Internal>\n"
+      << "      <SocketReceiveBufferSize min=\"" << tuning.socket_receive_buffer << "B\"/>\n"
+      << "      <Watermarks><WhcHigh>" << tuning.writer_history_high_watermark
+      << "B</WhcHigh></Watermarks>\n"
+      << "    </Internal>\n"
+      << "  </Domain>\n"
+      << "</CycloneDDS>\n";
+  return xml.str();
+}
+
+// The text of a user configuration, for the checks below: inline XML as is, otherwise the
+// contents of each file in Cyclone's comma-separated list ("file://path" or a plain path).
+std::string user_config_contents(const std::string& config, const std::string& source) {
+  const size_t first = config.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && config[first] == '<') return config;
+  std::string contents;
+  std::stringstream list(config);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    const size_t b = item.find_first_not_of(" \t");
+    const size_t e = item.find_last_not_of(" \t");
+    if (b == std::string::npos) continue;
+    item = item.substr(b, e - b + 1);
+    if (item.rfind("file://", 0) == 0) item = item.substr(7);
+    try {
+      contents += read_file(item);
+    } catch (const std::exception& err) {
+      throw DdsError(source + ": cannot read configuration file '" + item + "'");
+    }
+  }
+  return contents;
+}
+
+void check_user_config(const std::string& contents, const std::string& source, int domain_id) {
+  static const std::regex kInterface(R"(<\s*(NetworkInterface|NetworkInterfaceAddress)\b)");
+  if (!std::regex_search(contents, kInterface)) {
+    throw DdsError(source +
+                   " names no network interface (General/Interfaces/NetworkInterface); "
+                   "cimarl does not let Cyclone pick one");
+  }
+  static const std::regex kDomainId(R"(<\s*Domain\s+id\s*=\s*"([^"]*)\")");
+  for (auto it = std::sregex_iterator(contents.begin(), contents.end(), kDomainId);
+       it != std::sregex_iterator(); ++it) {
+    const std::string id = (*it)[1].str();
+    if (id != "any" && id != std::to_string(domain_id)) {
+      throw DdsError(source + " configures domain id " + id + " only, but domain " +
+                     std::to_string(domain_id) +
+                     " is used (Cyclone would fall back to defaults); use id=\"any\"");
+    }
+  }
+}
+
+}  // namespace
+
+void TransportTuning::validate() const {
+  if (max_message_size < 1400 || max_message_size > 65500) {
+    throw DdsError("max_message_size must be in 1400..65500 bytes, got " +
+                   std::to_string(max_message_size));
+  }
+  if (fragment_size < 1024 || fragment_size > max_message_size) {
+    throw DdsError("fragment_size must be in 1024..max_message_size bytes, got " +
+                   std::to_string(fragment_size));
+  }
+  if (writer_history_high_watermark < (64u << 10)) {
+    throw DdsError("writer_history_high_watermark must be >= 64 KiB, got " +
+                   std::to_string(writer_history_high_watermark));
+  }
+}
+
+std::string loopback_config_xml(int max_participants, const TransportTuning& tuning) {
+  validate_max_participants(max_participants);
+  tuning.validate();
+  return config_xml("lo", {"127.0.0.1"}, max_participants, tuning);
+}
+
+void MultiHostConfig::validate() const {
+  validate_xml_token(interface_name, "interface");
+  if (peers.empty()) throw DdsError("peers: at least one peer is required");
+  for (const auto& peer : peers) validate_xml_token(peer, "peer");
+  validate_max_participants(max_participants);
+  tuning.validate();
+}
+
+std::string multihost_config_xml(const MultiHostConfig& config) {
+  config.validate();
+  return config_xml(config.interface_name, config.peers, config.max_participants, config.tuning);
+}
+
+void validate_domain_id(int domain_id) {
+  if (domain_id < 0 || domain_id > kMaxDomainId) {
+    throw DdsError("domain id must be in 0.." + std::to_string(kMaxDomainId) + ", got " +
+                   std::to_string(domain_id));
+  }
+}
+
+EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, const std::string& env_uri,
+                                      int domain_id, int max_participants) {
+  validate_domain_id(domain_id);
+  if (!explicit_file.empty()) {
+    const std::string source = "DDS configuration file '" + explicit_file + "'";
+    std::string contents;
+    try {
+      contents = read_file(explicit_file);
+    } catch (const std::exception&) {
+      throw DdsError(source + " cannot be read");
+    }
+    check_user_config(contents, source, domain_id);
+    return {contents, source};
+  }
+  if (!env_uri.empty()) {
+    const std::string source = "CYCLONEDDS_URI='" + env_uri + "'";
+    check_user_config(user_config_contents(env_uri, source), source, domain_id);
+    return {env_uri, source};
+  }
+  return {loopback_config_xml(max_participants), "built-in loopback configuration"};
+}
+
+EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, int domain_id,
+                                      int max_participants) {
+  const char* env = std::getenv("CYCLONEDDS_URI");
+  return resolve_dds_config(explicit_file, env ? env : "", domain_id, max_participants);
+}
+
+}  // namespace cimarl::dds

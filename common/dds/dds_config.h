@@ -1,0 +1,63 @@
+// Cyclone DDS XML configurations: the built-in loopback-only one, the multi-host one
+// written by `cimarl dds-config`, and the rule that picks the configuration a process uses.
+//
+// Networking rule: Cyclone never picks a network interface by itself. The default binds to
+// `lo` without multicast; another interface is used only if the user's configuration names it.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cimarl::dds {
+
+// Message and buffer sizes for ~1 MB samples (policy weights) and ~50 KB transition batches.
+// Values are ones Cyclone 0.10.2 accepts (tested in tests/dds/dds_config_test.cc).
+struct TransportTuning {
+  uint32_t max_message_size = 65500;                  // bytes per UDP datagram (<= 65500)
+  uint32_t fragment_size = 16000;                     // bytes per DDSI data fragment
+  uint32_t socket_receive_buffer = 8u << 20;          // requested minimum, bytes
+  uint32_t writer_history_high_watermark = 8u << 20;  // WhcHigh: unacked bytes per writer
+
+  void validate() const;  // throws DdsError naming the field and value
+};
+
+// The built-in configuration: interface `lo`, AllowMulticast false, unicast peer 127.0.0.1,
+// ParticipantIndex auto, MaxAutoParticipantIndex = max_participants (participants per host
+// per domain; 1..120). Applies to any domain id.
+std::string loopback_config_xml(int max_participants = 32, const TransportTuning& tuning = {});
+
+// Multi-host configuration: one named interface, no multicast, unicast discovery of `peers`
+// (host names or addresses; list every host, this one included).
+struct MultiHostConfig {
+  std::string interface_name;
+  std::vector<std::string> peers;
+  int max_participants = 32;
+  TransportTuning tuning;
+
+  void validate() const;  // throws DdsError naming the field and value
+};
+std::string multihost_config_xml(const MultiHostConfig& config);
+
+// The configuration a process hands to dds_create_domain, and where it came from.
+struct EffectiveDdsConfig {
+  std::string text;    // XML, or a Cyclone URI list (file://...), as dds_create_domain takes
+  std::string source;  // "built-in loopback configuration", "file X", "CYCLONEDDS_URI=..."
+};
+
+// Order: `explicit_file` (--dds-config) > `env_uri` (CYCLONEDDS_URI, empty = unset) >
+// the built-in loopback configuration. A user configuration must name a network interface
+// (cimarl refuses to let Cyclone pick one) and must not be restricted to another domain id
+// than `domain_id`; errors name the file.
+EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, const std::string& env_uri,
+                                      int domain_id, int max_participants = 32);
+
+// As above with env_uri = getenv("CYCLONEDDS_URI").
+EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, int domain_id,
+                                      int max_participants = 32);
+
+// Domain ids Cyclone can map to UDP ports (7400 + 250 x id).
+constexpr int kMaxDomainId = 232;
+void validate_domain_id(int domain_id);  // throws DdsError naming the value
+
+}  // namespace cimarl::dds

@@ -1,0 +1,174 @@
+#include "common/dds/validation.h"
+
+#include <cstring>
+#include <sstream>
+
+#include "common/dds/messages.h"
+#include "common/log.h"
+
+namespace cimarl::dds {
+
+const char* drop_reason_name(DropReason reason) {
+  switch (reason) {
+    case DropReason::kNone:
+      return "none";
+    case DropReason::kForeignRun:
+      return "foreign_run";
+    case DropReason::kFingerprintMismatch:
+      return "fingerprint_mismatch";
+    case DropReason::kBadSize:
+      return "bad_size";
+    case DropReason::kNonFinite:
+      return "non_finite";
+    case DropReason::kBadChecksum:
+      return "bad_checksum";
+  }
+  return "unknown";
+}
+
+bool is_foreign(DropReason reason) {
+  return reason == DropReason::kForeignRun || reason == DropReason::kFingerprintMismatch;
+}
+
+std::string describe_experiment(const ExperimentDescription& e) {
+  std::ostringstream s;
+  s << "scenario=" << e.scenario << " agents=" << e.n_agents << " obs_dim=" << e.obs_dim
+    << " act_dim=" << e.act_dim << " algorithm=" << e.algorithm;
+  return s.str();
+}
+
+uint64_t experiment_fingerprint(const ExperimentDescription& experiment) {
+  uint64_t hash = 0xcbf29ce484222325ull;  // FNV-1a 64
+  for (const char c : describe_experiment(experiment)) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 0x100000001b3ull;
+  }
+  return hash;
+}
+
+bool all_finite(const float* data, size_t n) {
+  // Exponent bits all ones = Inf or NaN; branch-free so the loop vectorises.
+  uint32_t bad = 0;
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t bits;
+    std::memcpy(&bits, data + i, sizeof bits);
+    bad |= static_cast<uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return bad == 0;
+}
+
+DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIdentity& self) {
+  if (run_id == nullptr || self.run_id != run_id) return DropReason::kForeignRun;
+  if (fingerprint != self.fingerprint) return DropReason::kFingerprintMismatch;
+  return DropReason::kNone;
+}
+
+DropReason validate_block(const cimarl_msg_TransitionBlock& b, const TransitionShape& expected) {
+  if (!(TransitionShape{b.n_agents, b.obs_dim, b.act_dim} == expected)) return DropReason::kBadSize;
+  const uint64_t per_agent = static_cast<uint64_t>(b.count) * b.n_agents;
+  if (b.obs._length != per_agent * b.obs_dim || b.next_obs._length != per_agent * b.obs_dim ||
+      b.actions._length != per_agent * b.act_dim || b.rewards._length != per_agent ||
+      b.terminal._length != b.count) {
+    return DropReason::kBadSize;
+  }
+  if (!all_finite(b.obs._buffer, b.obs._length) ||
+      !all_finite(b.actions._buffer, b.actions._length) ||
+      !all_finite(b.rewards._buffer, b.rewards._length) ||
+      !all_finite(b.next_obs._buffer, b.next_obs._length)) {
+    return DropReason::kNonFinite;
+  }
+  return DropReason::kNone;
+}
+
+DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
+                    const TransitionShape& expected) {
+  if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
+      r != DropReason::kNone) {
+    return r;
+  }
+  return validate_block(msg.transitions, expected);
+}
+
+DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self) {
+  if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
+      r != DropReason::kNone) {
+    return r;
+  }
+  if (msg.batch_size == 0 || msg.n_batches == 0) return DropReason::kBadSize;
+  return DropReason::kNone;
+}
+
+DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
+                    const TransitionShape& expected) {
+  if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
+      r != DropReason::kNone) {
+    return r;
+  }
+  return validate_block(msg.transitions, expected);
+}
+
+DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
+                    uint32_t expected_num_params) {
+  if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
+      r != DropReason::kNone) {
+    return r;
+  }
+  if (msg.params._length != msg.num_params ||
+      (expected_num_params != 0 && msg.num_params != expected_num_params)) {
+    return DropReason::kBadSize;
+  }
+  if (!all_finite(msg.params._buffer, msg.params._length)) return DropReason::kNonFinite;
+  if (params_checksum(msg.params._buffer, msg.params._length) != msg.checksum) {
+    return DropReason::kBadChecksum;
+  }
+  return DropReason::kNone;
+}
+
+DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self) {
+  if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
+      r != DropReason::kNone) {
+    return r;
+  }
+  const double metrics[] = {msg.episode_return, msg.episode_coverage, msg.episode_distance};
+  for (const double m : metrics) {
+    if (!std::isfinite(m)) return DropReason::kNonFinite;
+  }
+  return DropReason::kNone;
+}
+
+void DropCounter::count(DropReason reason, const std::string& detail) {
+  if (reason == DropReason::kNone) return;
+  if (counts_[static_cast<size_t>(reason)]++ == 0) {
+    spdlog::warn("{}: dropping messages: {} ({}); further drops for this reason are counted only",
+                 owner_, drop_reason_name(reason), detail);
+  }
+}
+
+uint64_t DropCounter::foreign() const {
+  return count_of(DropReason::kForeignRun) + count_of(DropReason::kFingerprintMismatch);
+}
+
+uint64_t DropCounter::malformed() const {
+  return count_of(DropReason::kBadSize) + count_of(DropReason::kNonFinite) +
+         count_of(DropReason::kBadChecksum);
+}
+
+uint64_t SequenceTracker::observe(uint32_t worker_id, uint64_t sequence_number) {
+  auto [it, first_time] = next_expected_.try_emplace(worker_id, 0);
+  uint64_t& expected = it->second;
+  if (!first_time && sequence_number == 0 && expected > 0) {
+    ++restarts_;
+    expected = 1;
+    return 0;
+  }
+  if (sequence_number < expected) {
+    ++repeats_;
+    return 0;
+  }
+  const uint64_t missing = sequence_number - expected;
+  gaps_ += missing;
+  expected = sequence_number + 1;
+  return missing;
+}
+
+}  // namespace cimarl::dds

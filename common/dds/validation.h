@@ -1,0 +1,95 @@
+// Checks on every received message before it is used: right run, right experiment,
+// sizes consistent with the declared shapes, finite floats. Drops are counted by reason
+// and each reason is logged once.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+
+#include "common/dds/messages.h"
+#include "idl/cimarl.h"
+
+namespace cimarl::dds {
+
+enum class DropReason {
+  kNone = 0,             // accepted
+  kForeignRun,           // run_id differs: another run on the same domain
+  kFingerprintMismatch,  // same run id, different experiment shapes or algorithm
+  kBadSize,              // declared sizes differ from the experiment or the sequence lengths
+  kNonFinite,            // a NaN or infinity in a float field
+  kBadChecksum,          // PolicyWeights.checksum is not crc32c of the params
+};
+constexpr size_t kDropReasonCount = 6;
+
+const char* drop_reason_name(DropReason reason);  // "foreign_run", "bad_size", ...
+// foreign_run and fingerprint_mismatch count as "foreign", the rest as "malformed".
+bool is_foreign(DropReason reason);
+
+// Who we are: messages of other runs or experiments are dropped.
+struct RunIdentity {
+  std::string run_id;
+  uint64_t fingerprint = 0;
+};
+
+// Describes and hashes an experiment (FNV-1a 64 of describe_experiment's text, so equal on
+// every machine). Two processes agree iff scenario, agents, sizes and algorithm agree.
+struct ExperimentDescription {
+  std::string scenario;
+  uint32_t n_agents = 0;
+  uint32_t obs_dim = 0;
+  uint32_t act_dim = 0;
+  std::string algorithm;
+};
+std::string describe_experiment(const ExperimentDescription& experiment);
+uint64_t experiment_fingerprint(const ExperimentDescription& experiment);
+
+// True if no float is NaN or infinite.
+bool all_finite(const float* data, size_t n);
+
+DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIdentity& self);
+// Shape equal to `expected`, lengths = products of the declared sizes, floats finite.
+DropReason validate_block(const cimarl_msg_TransitionBlock& block, const TransitionShape& expected);
+
+DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
+                    const TransitionShape& expected);
+DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self);
+DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
+                    const TransitionShape& expected);
+// expected_num_params = 0 accepts any size.
+DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
+                    uint32_t expected_num_params);
+DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self);
+
+// Drop counters of one role; logs a warning the first time each reason occurs.
+class DropCounter {
+ public:
+  explicit DropCounter(std::string owner) : owner_(std::move(owner)) {}
+  // Counts `reason` (kNone is ignored); `detail` (topic, sender) goes into the one log line.
+  void count(DropReason reason, const std::string& detail);
+  uint64_t count_of(DropReason reason) const { return counts_[static_cast<size_t>(reason)]; }
+  uint64_t foreign() const;    // for Status.dropped_foreign
+  uint64_t malformed() const;  // for Status.dropped_malformed
+
+ private:
+  std::string owner_;
+  std::array<uint64_t, kDropReasonCount> counts_{};
+};
+
+// Per-worker sequence numbers of TransitionBatch: counts gaps (lost batches), repeats and
+// restarts (a worker that comes back begins again at 0).
+class SequenceTracker {
+ public:
+  // Returns the number of batches missing before this one (0 when in order).
+  uint64_t observe(uint32_t worker_id, uint64_t sequence_number);
+  uint64_t gaps() const { return gaps_; }
+  uint64_t repeats() const { return repeats_; }    // sequence at or below one already seen
+  uint64_t restarts() const { return restarts_; }  // sequence 0 from a known worker
+
+ private:
+  std::unordered_map<uint32_t, uint64_t> next_expected_;
+  uint64_t gaps_ = 0, repeats_ = 0, restarts_ = 0;
+};
+
+}  // namespace cimarl::dds

@@ -1,0 +1,214 @@
+// Configurations: the built-in loopback one, refusals with clear messages, and the
+// multi-host one written by `cimarl dds-config`.
+#include "common/dds/dds_config.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include "common/dds/error.h"
+#include "common/dds/participant.h"
+#include "dds_test_util.h"
+
+namespace cimarl::dds {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::test_domain;
+
+std::string temp_path(const std::string& name) {
+  return ::testing::TempDir() + "/" + name + "-" + std::to_string(::getpid());
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = temp_path(name);
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(DdsConfig, LoopbackConfigNamesLoopbackOnly) {
+  const std::string xml = loopback_config_xml(32);
+  EXPECT_THAT(xml, HasSubstr("<NetworkInterface name=\"lo\"/>"));
+  EXPECT_THAT(xml, HasSubstr("<AllowMulticast>false</AllowMulticast>"));
+  EXPECT_THAT(xml, HasSubstr("<Peer address=\"127.0.0.1\"/>"));
+  EXPECT_THAT(xml, HasSubstr("<ParticipantIndex>auto</ParticipantIndex>"));
+  EXPECT_THAT(xml, HasSubstr("<MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>"));
+}
+
+TEST(DdsConfig, LoopbackConfigAcceptedAndParticipantCreated) {
+  const int domain_id = test_domain(0);
+  const EffectiveDdsConfig config = resolve_dds_config("", "", domain_id);
+  EXPECT_EQ(config.source, "built-in loopback configuration");
+  Participant participant(Domain::open(domain_id, config));
+  EXPECT_GT(participant.handle(), 0);
+  EXPECT_EQ(participant.domain().id(), domain_id);
+}
+
+TEST(DdsConfig, TwoParticipantsShareTheDomainOfTheProcess) {
+  const int domain_id = test_domain(1);
+  Participant first(testing::loopback_options(domain_id));
+  Participant second(testing::loopback_options(domain_id));
+  EXPECT_EQ(&first.domain(), &second.domain());
+}
+
+TEST(DdsConfig, DomainOpenWithOtherConfigRefused) {
+  const int domain_id = test_domain(2);
+  auto domain = Domain::open(domain_id, {loopback_config_xml(32), "built-in loopback"});
+  try {
+    Domain::open(domain_id, {loopback_config_xml(16), "smaller loopback"});
+    FAIL() << "expected a refusal";
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("already open"));
+    EXPECT_THAT(e.what(), HasSubstr("smaller loopback"));
+  }
+}
+
+TEST(DdsConfig, BadDomainIdRefused) {
+  for (const int bad : {-1, 233, 1000}) {
+    try {
+      Participant participant(testing::loopback_options(bad));
+      FAIL() << "domain " << bad << " accepted";
+    } catch (const DdsError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("domain id must be in 0..232, got " + std::to_string(bad)));
+    }
+  }
+}
+
+TEST(DdsConfig, MissingConfigFileRefusedNamingIt) {
+  const std::string path = temp_path("does-not-exist.xml");
+  try {
+    resolve_dds_config(path, "", test_domain(3));
+    FAIL();
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path));
+    EXPECT_THAT(e.what(), HasSubstr("cannot be read"));
+  }
+}
+
+TEST(DdsConfig, MalformedConfigFileRefusedNamingIt) {
+  const int domain_id = test_domain(4);
+  // Names an interface (passes our checks) but has an element Cyclone does not know.
+  std::string xml = loopback_config_xml(8);
+  xml.replace(xml.find("<AllowMulticast>"), 0, "<AllowMultycast>false</AllowMultycast>");
+  const std::string path = write_temp("malformed.xml", xml);
+  ParticipantOptions options = testing::loopback_options(domain_id);
+  options.config_file = path;
+  try {
+    Participant participant(options);
+    FAIL() << "malformed configuration accepted";
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path));
+    EXPECT_THAT(e.what(), HasSubstr("domain " + std::to_string(domain_id)));
+  }
+  std::remove(path.c_str());
+}
+
+TEST(DdsConfig, BrokenXmlRefused) {
+  const std::string path = write_temp(
+      "broken.xml", "<CycloneDDS><Domain id=\"any\"><General><NetworkInterface name=\"lo\"/>");
+  ParticipantOptions options = testing::loopback_options(test_domain(5));
+  options.config_file = path;
+  EXPECT_THROW(Participant participant(options), DdsError);
+  std::remove(path.c_str());
+}
+
+TEST(DdsConfig, ConfigWithoutInterfaceRefused) {
+  const std::string path =
+      write_temp("no-interface.xml",
+                 "<CycloneDDS><Domain id=\"any\"><General><AllowMulticast>false</AllowMulticast>"
+                 "</General></Domain></CycloneDDS>");
+  try {
+    resolve_dds_config(path, "", test_domain(6));
+    FAIL();
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(path));
+    EXPECT_THAT(e.what(), HasSubstr("names no network interface"));
+  }
+  std::remove(path.c_str());
+}
+
+TEST(DdsConfig, ConfigForAnotherDomainIdRefused) {
+  std::string xml = loopback_config_xml(8);
+  xml.replace(xml.find("id=\"any\""), 8, "id=\"3\"");
+  const std::string path = write_temp("other-domain.xml", xml);
+  try {
+    resolve_dds_config(path, "", test_domain(7));
+    FAIL();
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("configures domain id 3 only"));
+  }
+  std::remove(path.c_str());
+}
+
+TEST(DdsConfig, ExplicitFileBeatsEnvironmentBeatsBuiltIn) {
+  const std::string file = write_temp("explicit.xml", loopback_config_xml(20));
+  const std::string env_file = write_temp("env.xml", loopback_config_xml(24));
+  const std::string env_uri = "file://" + env_file;
+  const int domain_id = test_domain(8);
+  EXPECT_THAT(resolve_dds_config(file, env_uri, domain_id).source, HasSubstr(file));
+  const EffectiveDdsConfig from_env = resolve_dds_config("", env_uri, domain_id);
+  EXPECT_EQ(from_env.text, env_uri);
+  EXPECT_THAT(from_env.source, HasSubstr("CYCLONEDDS_URI"));
+  // Cyclone accepts the URI form as the domain configuration.
+  Participant participant(Domain::open(domain_id, from_env));
+  EXPECT_GT(participant.handle(), 0);
+}
+
+TEST(DdsConfig, UnreadableEnvironmentFileRefusedNamingIt) {
+  try {
+    resolve_dds_config("", "file:///nonexistent/cyclone.xml", test_domain(9));
+    FAIL();
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/cyclone.xml"));
+  }
+}
+
+TEST(DdsConfig, MultiHostConfigAcceptedByCyclone) {
+  MultiHostConfig config;
+  config.interface_name = "lo";
+  config.peers = {"127.0.0.1"};
+  config.max_participants = 40;
+  const std::string xml = multihost_config_xml(config);
+  EXPECT_THAT(xml, HasSubstr("<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"));
+  EXPECT_THAT(xml, HasSubstr("<MaxMessageSize>"));
+  const int domain_id = test_domain(10);
+  Participant participant(Domain::open(domain_id, {xml, "dds-config output"}));
+  EXPECT_GT(participant.handle(), 0);
+}
+
+TEST(DdsConfig, MultiHostConfigValidatesFields) {
+  MultiHostConfig config;
+  config.interface_name = "eth0";
+  EXPECT_THROW(multihost_config_xml(config), DdsError);  // no peers
+  config.peers = {"10.0.0.2", "bad host"};
+  EXPECT_THROW(multihost_config_xml(config), DdsError);
+  config.peers = {"10.0.0.2"};
+  config.max_participants = 0;
+  EXPECT_THROW(multihost_config_xml(config), DdsError);
+  config.max_participants = 8;
+  config.interface_name = "eth0\"/><x";
+  EXPECT_THROW(multihost_config_xml(config), DdsError);
+}
+
+TEST(DdsConfig, DdsConfigCommandOutputAcceptedByCyclone) {
+  const std::string out = temp_path("dds-config-out.xml");
+  const std::string command = std::string(CIMARL_BINARY) +
+                              " dds-config --interface lo --peers 127.0.0.1 --max-participants 12"
+                              " --out " +
+                              out;
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  ParticipantOptions options = testing::loopback_options(test_domain(11));
+  options.config_file = out;
+  Participant participant(options);
+  EXPECT_THAT(participant.domain().config().text,
+              HasSubstr("<MaxAutoParticipantIndex>12</MaxAutoParticipantIndex>"));
+  std::remove(out.c_str());
+}
+
+}  // namespace
+}  // namespace cimarl::dds

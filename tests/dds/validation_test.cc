@@ -1,0 +1,134 @@
+// Validation of received messages: each kind of bad message is dropped with its reason.
+#include "common/dds/validation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "common/dds/messages.h"
+
+namespace cimarl::dds {
+namespace {
+
+constexpr TransitionShape kShape{2, 4, 3};
+
+struct BatchFixture {
+  std::string run_id = "run-a";
+  TransitionArrays arrays;
+  cimarl_msg_TransitionBatch msg;
+  BatchFixture() {
+    arrays.resize(kShape, 5);
+    std::fill(arrays.obs.begin(), arrays.obs.end(), 0.5f);
+    msg.run_id = const_cast<char*>(run_id.c_str());
+    msg.fingerprint = 77;
+    msg.worker_id = 1;
+    msg.sequence_number = 0;
+    msg.policy_version = 0;
+    msg.transitions = borrow_block(arrays);
+  }
+};
+
+const RunIdentity kSelf{"run-a", 77};
+
+TEST(DdsValidation, AcceptsGoodBatch) {
+  BatchFixture f;
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNone);
+}
+
+TEST(DdsValidation, ForeignRunDropped) {
+  BatchFixture f;
+  f.run_id = "run-b";
+  f.msg.run_id = const_cast<char*>(f.run_id.c_str());
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kForeignRun);
+}
+
+TEST(DdsValidation, FingerprintMismatchDropped) {
+  BatchFixture f;
+  f.msg.fingerprint = 78;
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kFingerprintMismatch);
+}
+
+TEST(DdsValidation, BadSizesDropped) {
+  BatchFixture f;
+  f.msg.transitions.obs_dim = 5;  // declared shape differs from the experiment
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kBadSize);
+  BatchFixture g;
+  g.msg.transitions.count = 6;  // declared count differs from the sequence lengths
+  EXPECT_EQ(validate(g.msg, kSelf, kShape), DropReason::kBadSize);
+  BatchFixture h;
+  h.msg.transitions.terminal._length = 4;
+  EXPECT_EQ(validate(h.msg, kSelf, kShape), DropReason::kBadSize);
+}
+
+TEST(DdsValidation, NonFiniteDropped) {
+  BatchFixture f;
+  f.arrays.next_obs[3] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNonFinite);
+  BatchFixture g;
+  g.arrays.rewards[0] = -std::numeric_limits<float>::infinity();
+  EXPECT_EQ(validate(g.msg, kSelf, kShape), DropReason::kNonFinite);
+}
+
+TEST(DdsValidation, PolicyWeightsChecks) {
+  const std::string run_id = "run-a";
+  std::vector<float> params(100, 0.25f);
+  cimarl_msg_PolicyWeights msg = borrow_policy_weights(run_id, 77, 5, params.data(), 100);
+  EXPECT_EQ(validate(msg, kSelf, 100), DropReason::kNone);
+  EXPECT_EQ(validate(msg, kSelf, 101), DropReason::kBadSize);
+  params[7] = 0.5f;  // bytes changed after the checksum
+  EXPECT_EQ(validate(msg, kSelf, 100), DropReason::kBadChecksum);
+  params[7] = std::nanf("");
+  EXPECT_EQ(validate(msg, kSelf, 100), DropReason::kNonFinite);
+}
+
+TEST(DdsValidation, SampleRequestNeedsPositiveSizes) {
+  const std::string run_id = "run-a";
+  cimarl_msg_SampleRequest request{const_cast<char*>(run_id.c_str()), 77, 1, 0, 256, 4};
+  EXPECT_EQ(validate(request, kSelf), DropReason::kNone);
+  request.batch_size = 0;
+  EXPECT_EQ(validate(request, kSelf), DropReason::kBadSize);
+}
+
+TEST(DdsValidation, DropCounterCountsByReason) {
+  DropCounter drops("replay");
+  drops.count(DropReason::kForeignRun, "cimarl/transitions from worker 3");
+  drops.count(DropReason::kForeignRun, "cimarl/transitions from worker 3");
+  drops.count(DropReason::kNonFinite, "cimarl/transitions from worker 1");
+  drops.count(DropReason::kNone, "");
+  EXPECT_EQ(drops.count_of(DropReason::kForeignRun), 2u);
+  EXPECT_EQ(drops.foreign(), 2u);
+  EXPECT_EQ(drops.malformed(), 1u);
+}
+
+TEST(DdsValidation, FingerprintDependsOnEveryField) {
+  const ExperimentDescription base{"simple_spread", 3, 18, 5, "maddpg"};
+  const uint64_t f = experiment_fingerprint(base);
+  EXPECT_EQ(f, experiment_fingerprint(base));
+  auto changed = base;
+  changed.algorithm = "cimaddpg";
+  EXPECT_NE(f, experiment_fingerprint(changed));
+  changed = base;
+  changed.n_agents = 4;
+  EXPECT_NE(f, experiment_fingerprint(changed));
+  changed = base;
+  changed.obs_dim = 19;
+  EXPECT_NE(f, experiment_fingerprint(changed));
+}
+
+TEST(DdsValidation, SequenceTrackerCountsGapsRepeatsRestarts) {
+  SequenceTracker tracker;
+  EXPECT_EQ(tracker.observe(1, 0), 0u);
+  EXPECT_EQ(tracker.observe(1, 1), 0u);
+  EXPECT_EQ(tracker.observe(1, 4), 2u);
+  EXPECT_EQ(tracker.observe(2, 0), 0u);
+  EXPECT_EQ(tracker.observe(1, 4), 0u);
+  EXPECT_EQ(tracker.observe(1, 0), 0u);  // worker 1 restarted
+  EXPECT_EQ(tracker.observe(1, 1), 0u);
+  EXPECT_EQ(tracker.gaps(), 2u);
+  EXPECT_EQ(tracker.repeats(), 1u);
+  EXPECT_EQ(tracker.restarts(), 1u);
+}
+
+}  // namespace
+}  // namespace cimarl::dds

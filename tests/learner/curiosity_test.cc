@@ -1,0 +1,110 @@
+#include "learner/curiosity.h"
+
+#include <numeric>
+
+#include <gtest/gtest.h>
+
+namespace cimarl {
+namespace {
+
+TEST(Gcam, WeightsSumToOneAndTheMoreNovelAgentGetsMore) {
+  // 3 agents, 2 samples; individual errors agent-major [agent][sample].
+  const float global[2] = {2.0f, 0.5f};
+  const float individual[6] = {0.1f, 1.0f,   // agent 0
+                               0.9f, 1.0f,   // agent 1
+                               0.3f, 1.0f};  // agent 2
+  float w[3][2], r[3][2];
+  for (int i = 0; i < 3; ++i) Curiosity::gcam(global, individual, 3, 2, i, w[i], r[i]);
+  for (int b = 0; b < 2; ++b) {
+    EXPECT_NEAR(w[0][b] + w[1][b] + w[2][b], 1.0f, 1e-6f);
+    // The assigned rewards add up to the global curiosity reward (eq. 2).
+    EXPECT_NEAR(r[0][b] + r[1][b] + r[2][b], global[b], 1e-6f);
+  }
+  EXPECT_GT(w[1][0], w[2][0]);
+  EXPECT_GT(w[2][0], w[0][0]);
+  // Softmax by hand for sample 0.
+  const double z = std::exp(0.1) + std::exp(0.9) + std::exp(0.3);
+  EXPECT_NEAR(w[1][0], std::exp(0.9) / z, 1e-6);
+  EXPECT_NEAR(r[1][0], 2.0 * std::exp(0.9) / z, 1e-6);
+  // Equal novelty: equal shares.
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(w[i][1], 1.0f / 3.0f, 1e-6f);
+}
+
+TEST(Gcam, LargeErrorsDoNotOverflow) {
+  const float global[1] = {1.0f};
+  const float individual[2] = {1000.0f, 999.0f};
+  float w[1], r[1];
+  Curiosity::gcam(global, individual, 2, 1, 0, w, r);
+  EXPECT_NEAR(w[0], 1.0 / (1.0 + std::exp(-1.0)), 1e-5);
+}
+
+std::vector<float> random_batch(const TransitionLayout& l, int batch, Rng& rng, float shift) {
+  std::vector<float> rows(static_cast<size_t>(batch) * l.row_width());
+  for (auto& v : rows) v = static_cast<float>(rng.normal()) + shift;
+  return rows;
+}
+
+TEST(Curiosity, PredictorsLearnSeenDataAndStayCuriousAboutNovelData) {
+  config::CuriosityConfig cfg;
+  cfg.set_rnd_lr(0.005f);
+  const TransitionLayout layout{3, 4, 5};
+  const int batch = 64;
+  Rng init(1), data(2);
+  Curiosity cur(cfg, layout, batch, init);
+  EXPECT_EQ(cur.num_models(), 4);
+  auto familiar = random_batch(layout, batch, data, 0.0f);
+  const float* batches[3] = {familiar.data(), familiar.data(), familiar.data()};
+  double first = 0, last = 0;
+  for (int round = 0; round < 300; ++round) {
+    cur.observe(batches);
+    for (int k = 0; k < 3; ++k) cur.compute_errors(k, batches[k]);
+    cur.assign();
+    double e = 0;
+    for (int b = 0; b < batch; ++b) e += cur.raw_errors(0, 0)[b];
+    if (round == 0) first = e;
+    last = e;
+  }
+  EXPECT_LT(last, 0.5 * first) << "global predictor did not learn a repeated batch";
+  // A batch from elsewhere in observation space surprises the global model more.
+  auto novel = random_batch(layout, batch, data, 0.0f);
+  for (size_t i = 0; i < novel.size(); ++i) novel[i] *= 3.0f;
+  cur.compute_errors(0, novel.data());
+  double e_novel = 0;
+  for (int b = 0; b < batch; ++b) e_novel += cur.raw_errors(0, 0)[b];
+  EXPECT_GT(e_novel, 2.0 * last);
+}
+
+TEST(Curiosity, AssignmentModesShareTheGlobalRewardAsSpecified) {
+  const TransitionLayout layout{2, 3, 5};
+  const int batch = 16;
+  for (auto mode : {config::CuriosityConfig::GCAM, config::CuriosityConfig::UNIFORM,
+                    config::CuriosityConfig::INDIVIDUAL}) {
+    config::CuriosityConfig cfg;
+    cfg.set_assignment(mode);
+    cfg.set_normalize_errors(false);
+    Rng init(4), data(5);
+    Curiosity cur(cfg, layout, batch, init);
+    auto b0 = random_batch(layout, batch, data, 0.0f);
+    auto b1 = random_batch(layout, batch, data, 0.0f);
+    const float* batches[2] = {b0.data(), b1.data()};
+    cur.observe(batches);
+    cur.compute_errors(0, batches[0]);
+    cur.compute_errors(1, batches[1]);
+    cur.assign();
+    for (int b = 0; b < batch; ++b) {
+      const float g = cur.raw_errors(0, 0)[b];
+      const float e0 = cur.raw_errors(0, 1)[b], e1 = cur.raw_errors(0, 2)[b];
+      const float r = cur.curiosity_reward(0)[b];
+      if (mode == config::CuriosityConfig::GCAM) {
+        EXPECT_NEAR(r, g * std::exp(e0) / (std::exp(e0) + std::exp(e1)), 1e-4f * (1 + g));
+      } else if (mode == config::CuriosityConfig::UNIFORM) {
+        EXPECT_NEAR(r, g / 2, 1e-5f * (1 + g));
+      } else {
+        EXPECT_NEAR(r, e0, 1e-5f * (1 + e0));
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cimarl

@@ -1,0 +1,112 @@
+#include "replay/replay_buffer.h"
+
+#include <set>
+
+#include <gtest/gtest.h>
+
+namespace cimarl {
+namespace {
+
+const TransitionLayout kLayout{2, 3, 5};  // row width 2*3 + 2*5 + 2 + 2*3 + 1 = 25
+
+std::vector<float> rows_from(int first, int count) {
+  std::vector<float> rows(static_cast<size_t>(count) * kLayout.row_width());
+  for (int i = 0; i < count; ++i) {
+    for (int k = 0; k < kLayout.row_width(); ++k) rows[i * kLayout.row_width() + k] = first + i + 0.001f * k;
+  }
+  return rows;
+}
+
+TEST(TransitionLayout, OffsetsFollowTheDocumentedOrder) {
+  EXPECT_EQ(kLayout.row_width(), 25);
+  EXPECT_EQ(kLayout.obs_offset(1), 3);
+  EXPECT_EQ(kLayout.act_offset(0), 6);
+  EXPECT_EQ(kLayout.act_offset(1), 11);
+  EXPECT_EQ(kLayout.reward_offset(1), 17);
+  EXPECT_EQ(kLayout.next_obs_offset(0), 18);
+  EXPECT_EQ(kLayout.terminal_offset(), 24);
+}
+
+TEST(ReplayBuffer, WrapsAroundKeepingTheNewest) {
+  ReplayBuffer rb(kLayout, 10);
+  auto a = rows_from(0, 7);
+  rb.add(a.data(), 7);
+  EXPECT_EQ(rb.size(), 7);
+  auto b = rows_from(7, 6);  // 13 added: 0..2 overwritten by 10..12
+  rb.add(b.data(), 6);
+  EXPECT_EQ(rb.size(), 10);
+  EXPECT_EQ(rb.total_added(), 13);
+  std::set<int> held;
+  for (int i = 0; i < 10; ++i) held.insert(static_cast<int>(rb.row(i)[0]));
+  EXPECT_EQ(held, (std::set<int>{3, 4, 5, 6, 7, 8, 9, 10, 11, 12}));
+  EXPECT_EQ(rb.row(0)[0], 10.0f);  // slot 0 holds the 11th transition
+  EXPECT_FLOAT_EQ(rb.row(0)[24], 10.024f);
+  // An add larger than the capacity keeps only the last `capacity` rows.
+  auto c = rows_from(100, 25);
+  rb.add(c.data(), 25);
+  held.clear();
+  for (int i = 0; i < 10; ++i) held.insert(static_cast<int>(rb.row(i)[0]));
+  EXPECT_EQ(*held.begin(), 115);
+  EXPECT_EQ(*held.rbegin(), 124);
+}
+
+TEST(ReplayBuffer, SamplesUniformlyWithReplacementFromTheFilledPart) {
+  ReplayBuffer rb(kLayout, 100);
+  auto a = rows_from(0, 20);
+  rb.add(a.data(), 20);
+  Rng rng(3);
+  std::vector<int64_t> idx(20000);
+  rb.sample_indices(rng, 20000, idx.data());
+  std::vector<int> counts(20, 0);
+  for (int64_t i : idx) {
+    ASSERT_GE(i, 0);
+    ASSERT_LT(i, 20);
+    ++counts[i];
+  }
+  for (int c : counts) EXPECT_NEAR(c, 1000, 150);
+  std::vector<float> out(3 * kLayout.row_width());
+  const int64_t pick[3] = {5, 5, 19};  // with replacement: repeats allowed
+  rb.gather(pick, 3, out.data());
+  EXPECT_EQ(out[0], 5.0f);
+  EXPECT_EQ(out[kLayout.row_width()], 5.0f);
+  EXPECT_EQ(out[2 * kLayout.row_width()], 19.0f);
+}
+
+TEST(ReplayBuffer, SnapshotRoundTripAndRefusals) {
+  ReplayBuffer rb(kLayout, 10);
+  auto a = rows_from(0, 13);
+  rb.add(a.data(), 13);
+  const std::string snap = rb.serialize();
+  ReplayBuffer back(kLayout, 10);
+  back.restore(snap, "snap");
+  EXPECT_EQ(back.size(), 10);
+  EXPECT_EQ(back.total_added(), 13);
+  for (int i = 0; i < 10; ++i) {
+    for (int k = 0; k < kLayout.row_width(); ++k) ASSERT_EQ(back.row(i)[k], rb.row(i)[k]);
+  }
+  auto expect_refused = [&](const std::string& bytes, const std::string& words) {
+    ReplayBuffer t(kLayout, 10);
+    try {
+      t.restore(bytes, "x.snapshot");
+      FAIL() << "accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("x.snapshot"), std::string::npos) << e.what();
+    }
+  };
+  expect_refused(snap.substr(0, snap.size() - 4), "truncated");
+  std::string bad = snap;
+  bad[bad.size() - 3] ^= 0x40;
+  expect_refused(bad, "corrupted");
+  expect_refused(snap.substr(0, 10), "truncated");
+  ReplayBuffer other(TransitionLayout{3, 3, 5}, 10);
+  try {
+    other.restore(snap, "y");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("layout"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace cimarl
