@@ -79,4 +79,8 @@ std::unique_ptr<VectorEnv> make_env(const EnvOptions& options);
 // Names of all scenarios make_env knows.
 std::vector<std::string> scenario_names();
 
+// Throws std::invalid_argument "<origin>: field scenario = '<name>': unknown scenario
+// (known: ...)" unless make_env knows `name`.
+void check_scenario(const std::string& name, const std::string& origin);
+
 }  // namespace cimarl::sim

@@ -1,5 +1,9 @@
 // make_env and scenario_names: the simulator-independent entry points of sim/env.h.
 #include "sim/env.h"
+
+#include <algorithm>
+#include <stdexcept>
+
 #include "sim/particle/particle_env.h"
 #include "sim/particle/scenario_registry.h"
 
@@ -11,5 +15,14 @@ std::unique_ptr<VectorEnv> make_env(const EnvOptions& options) {
 }
 
 std::vector<std::string> scenario_names() { return particle::particle_scenario_names(); }
+
+void check_scenario(const std::string& name, const std::string& origin) {
+  const auto names = scenario_names();
+  if (std::find(names.begin(), names.end(), name) != names.end()) return;
+  std::string known;
+  for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument(origin + ": field scenario = '" + name + "': unknown scenario (known: " +
+                              known + ")");
+}
 
 }  // namespace cimarl::sim

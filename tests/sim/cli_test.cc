@@ -11,33 +11,16 @@
 #include <nlohmann/json.hpp>
 
 #include "common/files.h"
+#include "tests/support/run_cli.h"
 
 namespace {
 
 const std::string kReference = CIMARL_SHARED_DIR "/testdata/mpe_simple_spread_reference.json";
 
-struct RunResult {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
+using cimarl::testing::last_line;
+using cimarl::testing::RunResult;
 
-RunResult run(const std::string& args) {
-  const std::string command = std::string(CIMARL_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {-1, "popen failed"};
-  std::string output;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
-
-std::string last_line(const std::string& text) {
-  const size_t end = text.find_last_not_of('\n');
-  const size_t begin = text.rfind('\n', end);
-  return text.substr(begin == std::string::npos ? 0 : begin + 1, end - begin);
-}
+RunResult run(const std::string& args) { return cimarl::testing::run_cimarl(args); }
 
 class CliTest : public ::testing::Test {
  protected:

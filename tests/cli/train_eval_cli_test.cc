@@ -1,0 +1,135 @@
+// `cimarl train` and `cimarl eval` run as a user would: a short run end to end, resume,
+// and every kind of bad input refused with a message naming what is wrong.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/files.h"
+#include "tests/support/run_cli.h"
+
+namespace cimarl {
+namespace {
+
+using testing::last_line;
+using testing::run_cimarl;
+
+class TrainEvalCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = (std::filesystem::temp_directory_path() /
+            ("cimarl_cli_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+               .string();
+    std::filesystem::remove_all(dir_);
+    make_dirs(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string path = dir_ + "/" + name;
+    write_file_atomic(path, text);
+    return path;
+  }
+  std::string dir_;
+};
+
+const std::string kQuick =
+    " --set train.batch_size=64 --set train.warmup_transitions=200 --set "
+    "train.checkpoint_every_episodes=10 --set train.log_every_episodes=10 --no-progress";
+
+TEST_F(TrainEvalCli, TrainThenEvalJsonThenResume) {
+  const std::string cfg = std::string(CIMARL_SOURCE_DIR) + "/configs/cimaddpg_sparse_spread.pbtxt";
+  const std::string run = dir_ + "/run";
+  auto r = run_cimarl("train " + cfg + " --episodes 20 --seed 3 --out " + run + kQuick);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("20 episodes"), std::string::npos) << r.output;
+  r = run_cimarl("eval " + run + " --episodes 50 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(last_line(r.output));
+  for (const char* key : {"scenario", "algorithm", "episodes", "coverage_mean", "coverage_std",
+                          "distance_mean", "distance_std"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["scenario"], "sparse_spread");
+  EXPECT_EQ(j["algorithm"], "cimaddpg");
+  EXPECT_EQ(j["episodes"], 50);
+  r = run_cimarl("train --resume " + run + " --episodes 30 --no-progress");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("30 episodes"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(run + "/checkpoints/ckpt-0000000030.pb"));
+  // The CSV goes on where it stopped: one header, lines for episodes 10, 20 and 30.
+  std::ifstream csv(run + "/metrics.csv");
+  std::string line;
+  int lines = 0, headers = 0;
+  while (std::getline(csv, line)) {
+    ++lines;
+    headers += line.rfind("episode,", 0) == 0;
+  }
+  EXPECT_EQ(headers, 1);
+  EXPECT_EQ(lines, 4);
+}
+
+TEST_F(TrainEvalCli, BadConfigsAreRefusedNamingFileFieldAndValue) {
+  struct Case {
+    std::string text, expect;
+  };
+  const Case cases[] = {
+      {"scenario: \"sparse_spred\"\n", "field scenario = 'sparse_spred': unknown scenario"},
+      {"train {\n  batch_size: -3\n}\n", "field train.batch_size = -3"},
+      {"train {\n  batch_sise: 3\n}\n", "line 2"},
+      {"algorithm: \"qmix\"\n", "'qmix'"},
+      {"train { gamma: \"high\" }\n", "line 1"},
+  };
+  int i = 0;
+  for (const auto& c : cases) {
+    const std::string path = write("bad" + std::to_string(i++) + ".pbtxt", c.text);
+    const auto r = run_cimarl("train " + path + " --episodes 1 --no-progress --out " + dir_ + "/x");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(path), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << r.output;
+  }
+  auto r = run_cimarl("train " + dir_ + "/missing.pbtxt");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("missing.pbtxt: cannot open"), std::string::npos) << r.output;
+  const std::string good = write("good.pbtxt", "scenario: \"simple_spread\"\n");
+  r = run_cimarl("train " + good + " --set train.gama=1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("no field 'gama'"), std::string::npos) << r.output;
+  r = run_cimarl("train");
+  EXPECT_NE(r.exit_code, 0);
+}
+
+TEST_F(TrainEvalCli, DamagedCheckpointsAreRefused) {
+  const std::string cfg = std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt";
+  const std::string run = dir_ + "/run";
+  ASSERT_EQ(run_cimarl("train " + cfg + " --episodes 10 --out " + run + kQuick).exit_code, 0);
+  const std::string ckpt = run + "/checkpoints/ckpt-0000000010.pb";
+  const std::string bytes = read_file(ckpt);
+  const std::string truncated = write("truncated.pb", bytes.substr(0, bytes.size() / 3));
+  auto r = run_cimarl("eval " + truncated);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("truncated"), std::string::npos) << r.output;
+  std::string flipped = bytes;
+  flipped[bytes.size() - 100] ^= 0x10;
+  const std::string corrupted = write("corrupted.pb", flipped);
+  r = run_cimarl("eval " + corrupted);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("corrupted"), std::string::npos) << r.output;
+  r = run_cimarl("eval " + dir_ + "/nothing_here");
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST_F(TrainEvalCli, EveryCommandHasHelp) {
+  for (const char* cmd : {"", "train", "eval", "sim", "sim replay", "demo", "bench", "bench env",
+                          "bench update", "bench train", "dds-config"}) {
+    const auto r = run_cimarl(std::string(cmd) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << cmd << ": " << r.output;
+    EXPECT_NE(r.output.find("Usage"), std::string::npos) << cmd;
+  }
+}
+
+}  // namespace
+}  // namespace cimarl
