@@ -1,14 +1,27 @@
-// Distributed-system subcommands. For now: `dds-config`, the Cyclone configuration for
-// running roles on several hosts (worker, replay, learner and launch come with the roles).
+// Distributed-system subcommands: the roles `worker`, `replay` and `learner` (each one
+// process), `launch` (cli/launch.cc) and `dds-config`, the Cyclone configuration for
+// running roles on several hosts.
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
+#include "actor/rollout_service.h"
 #include "cli/commands.h"
+#include "cli/launch.h"
+#include "common/config.h"
+#include "common/dds/allocator.h"
 #include "common/dds/dds_config.h"
+#include "common/dds/participant.h"
 #include "common/files.h"
+#include "learner/learner_service.h"
+#include "learner/service_context.h"
+#include "replay/replay_service.h"
 
 namespace cimarl::cli {
 namespace {
@@ -47,9 +60,136 @@ void run_dds_config(const DdsConfigArgs& args) {
                args.out.c_str(), args.out.c_str(), args.out.c_str());
 }
 
+std::atomic<bool> g_role_stop{false};
+void on_role_signal(int /*sig*/) { g_role_stop.store(true); }
+
+enum class Role { kWorker, kReplay, kLearner };
+
+struct RoleArgs {
+  std::string config;
+  std::string out;  // run directory (snapshots, checkpoints, metrics)
+  std::vector<std::string> sets;
+  std::string dds_config;
+  int domain = -1;
+  std::string run_id;
+  int max_participants = 32;
+  uint32_t worker_id = 0;
+  uint64_t incarnation = 0;
+  bool fresh = false;  // learner / replay: ignore checkpoints and snapshots in --out
+};
+
+void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
+  cmd->add_option("config", a.config, "Experiment config (configs/*.pbtxt)")->required();
+  cmd->add_option("--set", a.sets, "Override a config field: field.path=value (repeatable)");
+  cmd->add_option("--dds-config", a.dds_config,
+                  "Cyclone XML configuration (default: CYCLONEDDS_URI, else built-in loopback)");
+  cmd->add_option("--domain", a.domain, "DDS domain id 0..232 (default: the config's dds.domain)");
+  cmd->add_option("--run-id", a.run_id,
+                  "Run id shared by every role of the run (default: the config's dds.run_id)");
+  cmd->add_option("--max-participants", a.max_participants,
+                  "MaxAutoParticipantIndex of the built-in loopback configuration")
+      ->capture_default_str();
+  if (role == Role::kWorker) {
+    cmd->add_option("--worker-id", a.worker_id, "This worker's id (the same after a restart)")
+        ->capture_default_str();
+    cmd->add_option("--incarnation", a.incarnation,
+                    "Restart count of this worker (other episodes after a restart)")
+        ->capture_default_str();
+  } else {
+    cmd->add_option("--out", a.out,
+                    role == Role::kReplay ? "Run directory: replay_service.snapshot is kept here"
+                                          : "Run directory: checkpoints/, metrics.csv")
+        ->required();
+    cmd->add_flag("--fresh", a.fresh,
+                  role == Role::kReplay ? "Do not restore the snapshot in --out"
+                                        : "Do not resume from the checkpoints in --out");
+  }
+}
+
+void run_role(const RoleArgs& a, Role role, CommandContext& ctx) {
+  dds::configure_allocator_for_dds();
+  std::signal(SIGINT, on_role_signal);
+  std::signal(SIGTERM, on_role_signal);
+  config::ExperimentConfig cfg = load_config_file(a.config);
+  apply_overrides(cfg, a.sets);
+  if (!a.run_id.empty()) cfg.mutable_dds()->set_run_id(a.run_id);
+  if (a.domain >= 0) cfg.mutable_dds()->set_domain(a.domain);
+  if (!a.dds_config.empty()) cfg.mutable_dds()->set_config_file(a.dds_config);
+  validate(cfg, a.config);
+  const ServiceContext service = make_service_context(cfg);
+  dds::ParticipantOptions po;
+  po.domain_id = cfg.dds().domain();
+  po.config_file = cfg.dds().config_file();
+  po.max_participants = a.max_participants;
+  dds::Participant participant(po);
+  spdlog::info("{} of run {} on domain {} ({}): {}",
+               role == Role::kWorker ? "worker " + std::to_string(a.worker_id)
+                                     : (role == Role::kReplay ? "replay" : "learner"),
+               service.identity.run_id, po.domain_id, participant.domain().config().source,
+               service.experiment_text);
+  switch (role) {
+    case Role::kWorker: {
+      RolloutServiceOptions o;
+      o.worker_id = a.worker_id;
+      o.incarnation = a.incarnation;
+      RolloutService worker(service, participant, o);
+      worker.run(g_role_stop);
+      const RolloutCounters c = worker.counters();
+      spdlog::info("worker {}: stopped after {} env steps, {} episodes, {} transitions published",
+                   a.worker_id, c.env_steps, c.episodes, c.transitions_published);
+      break;
+    }
+    case Role::kReplay: {
+      ReplayServiceOptions o;
+      o.run_dir = a.out;
+      o.restore = !a.fresh;
+      ReplayService replay(service, participant, o);
+      replay.run(g_role_stop);
+      break;
+    }
+    case Role::kLearner: {
+      LearnerServiceOptions o;
+      o.run_dir = a.out;
+      o.resume = !a.fresh;
+      LearnerService learner(service, participant, o);
+      learner.run(g_role_stop);
+      break;
+    }
+  }
+  ctx.exit_code = 0;
+}
+
 }  // namespace
 
-void register_dds_commands(CLI::App& app, CommandContext& /*ctx*/) {
+void register_dds_commands(CLI::App& app, CommandContext& ctx) {
+  struct RoleSpec {
+    const char* name;
+    const char* help;
+    Role role;
+  };
+  const RoleSpec roles[] = {
+      {"worker",
+       "Rollout worker: steps rollout.envs environments with the latest actors and publishes "
+       "transitions over DDS until SIGINT/SIGTERM",
+       Role::kWorker},
+      {"replay",
+       "Replay service: stores transitions, serves sample batches under the samples-per-insert "
+       "limit, snapshots to --out and restores on start",
+       Role::kReplay},
+      {"learner",
+       "Learner: requests batches, updates, publishes weights, checkpoints to --out and resumes "
+       "from the latest checkpoint there",
+       Role::kLearner},
+  };
+  for (const RoleSpec& spec : roles) {
+    auto args = std::make_shared<RoleArgs>();
+    CLI::App* cmd = app.add_subcommand(spec.name, spec.help);
+    add_role_options(cmd, *args, spec.role);
+    const Role role = spec.role;
+    cmd->callback([args, role, &ctx] { run_role(*args, role, ctx); });
+  }
+  register_launch_command(app, ctx);
+
   auto args = std::make_shared<DdsConfigArgs>();
   CLI::App* cmd = app.add_subcommand(
       "dds-config",

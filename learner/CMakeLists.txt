@@ -23,3 +23,12 @@ target_link_libraries(cimarl_learner PUBLIC cimarl_nn cimarl_checkpoint_proto ci
 cimarl_library(cimarl_trainer trainer.cc evaluate.cc)
 target_link_libraries(cimarl_trainer PUBLIC cimarl_learner cimarl_actor cimarl_sim)
 # --- end algorithms -----------------------------------------------------------------------
+
+# --- distributed roles (owner: system, issue 4) --------------------------------------------
+# What every role derives from the config (identity, shapes, schedule) and shares (Status).
+cimarl_library(cimarl_service_context service_context.cc)
+target_link_libraries(cimarl_service_context PUBLIC cimarl_learner cimarl_sim cimarl_dds)
+# The learner role over DDS.
+cimarl_library(cimarl_learner_service learner_service.cc)
+target_link_libraries(cimarl_learner_service PUBLIC cimarl_service_context cimarl_learner)
+# --- end distributed roles ------------------------------------------------------------------

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 #include <unordered_map>
+#include <utility>
 
 #include "common/dds/messages.h"
 #include "idl/cimarl.h"
@@ -86,6 +87,17 @@ class SequenceTracker {
   uint64_t gaps() const { return gaps_; }
   uint64_t repeats() const { return repeats_; }    // sequence at or below one already seen
   uint64_t restarts() const { return restarts_; }  // sequence 0 from a known worker
+
+  // The next expected sequence number per worker, and restoring it with the counters
+  // (replay snapshots, so that a restarted replay counts only what was really lost).
+  const std::unordered_map<uint32_t, uint64_t>& next_expected() const { return next_expected_; }
+  void restore(std::unordered_map<uint32_t, uint64_t> next_expected, uint64_t gaps,
+               uint64_t repeats, uint64_t restarts) {
+    next_expected_ = std::move(next_expected);
+    gaps_ = gaps;
+    repeats_ = repeats;
+    restarts_ = restarts;
+  }
 
  private:
   std::unordered_map<uint32_t, uint64_t> next_expected_;

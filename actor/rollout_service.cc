@@ -1,0 +1,220 @@
+#include "actor/rollout_service.h"
+
+#include <numeric>
+#include <string>
+
+#include <spdlog/spdlog.h>
+
+#include "common/random.h"
+#include "sim/env.h"
+
+namespace cimarl {
+namespace {
+
+constexpr uint64_t kWorkerStream = 0x4001;  // as the single-process trainer's rollout
+constexpr size_t kRecentEpisodes = 100;
+
+double mean(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+}
+
+}  // namespace
+
+RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant& participant,
+                               RolloutServiceOptions options)
+    : ctx_(ctx),
+      options_(options),
+      transitions_writer_(participant),
+      weights_reader_(participant),
+      status_reader_(participant),
+      status_(ctx, participant, "worker", options.worker_id),
+      waitset_(participant),
+      drops_("worker " + std::to_string(options.worker_id)) {
+  sim::EnvOptions eo;
+  eo.scenario = ctx_.cfg.scenario();
+  eo.num_envs = ctx_.cfg.rollout().envs();
+  eo.threads = ctx_.cfg.rollout().threads();
+  eo.seed = ctx_.cfg.seed();
+  // Worker 0's first incarnation draws the episodes of the single-process trainer.
+  eo.stream_base = 1000ull * options_.worker_id + 1000000ull * options_.incarnation;
+  PolicyShape ps{ctx_.layout.n_agents, ctx_.layout.obs_dim, ctx_.layout.act_dim,
+                 ctx_.cfg.network().hidden(), ctx_.cfg.network().layers()};
+  const uint64_t stream =
+      kWorkerStream + 0x10000ull * options_.worker_id + 0x1000000ull * options_.incarnation;
+  worker_ =
+      std::make_unique<RolloutWorker>(sim::make_env(eo), ps, ctx_.cfg.train().gumbel_temperature(),
+                                      Rng::derive(ctx_.cfg.seed(), stream));
+  const auto& names = worker_->env().spec().metric_names;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == "coverage") coverage_index_ = static_cast<int>(i);
+    if (names[i] == "distance") distance_index_ = static_cast<int>(i);
+  }
+  step_rows_.resize(static_cast<size_t>(worker_->num_envs()) * ctx_.layout.row_width());
+  pending_capacity_ =
+      static_cast<uint32_t>(ctx_.cfg.dds().transitions_per_message() + worker_->num_envs() - 1);
+  pending_.resize(ctx_.shape, pending_capacity_);
+  next_weights_.resize(worker_->policy().num_params());
+  waitset_.attach(weights_reader_);
+  waitset_.attach(status_reader_);
+}
+
+RolloutService::~RolloutService() = default;
+
+void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg) {
+  const dds::DropReason reason =
+      dds::validate(msg, ctx_.identity, static_cast<uint32_t>(worker_->policy().num_params()));
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(reason, "topic cimarl/policy_weights, version " + std::to_string(msg.version));
+    return;
+  }
+  std::copy_n(msg.params._buffer, msg.num_params, next_weights_.data());
+  next_version_ = msg.version;
+  weights_waiting_ = true;
+  ++weights_received_;
+}
+
+void RolloutService::on_status(const cimarl_msg_Status& msg) {
+  const dds::DropReason reason = dds::validate(msg, ctx_.identity);
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(
+        reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
+    return;
+  }
+  if (std::string(msg.role) != "replay") return;
+  has_budget_ = true;
+  budget_ = msg.insert_budget;
+  published_at_budget_ = published_;
+}
+
+void RolloutService::take_messages() {
+  weights_reader_.take([this](const cimarl_msg_PolicyWeights& m) { on_weights(m); });
+  status_reader_.take([this](const cimarl_msg_Status& m) { on_status(m); });
+  if (weights_waiting_) {  // between steps: the next step acts with the new actors
+    worker_->set_policy(next_weights_, next_version_);
+    weights_waiting_ = false;
+    if (!has_weights_)
+      spdlog::info("worker {}: got weights version {}", options_.worker_id, next_version_);
+    has_weights_ = true;
+  }
+}
+
+bool RolloutService::may_publish(uint32_t rows) const {
+  if (transitions_writer_.matched_readers() == 0) return false;  // nobody would store it
+  if (!options_.follow_insert_budget || ctx_.cfg.replay().max_unserved_rounds() == 0) return true;
+  if (!has_budget_) return false;
+  const uint64_t used = published_ - published_at_budget_;
+  return used + rows <= budget_ || (used == 0 && budget_ > 0);
+}
+
+bool RolloutService::publish_pending(const std::atomic<bool>& stop, int max_attempts) {
+  if (pending_count_ == 0) return true;
+  pending_.resize(ctx_.shape, pending_count_);  // shrinks within capacity: no allocation
+  cimarl_msg_TransitionBatch msg{};
+  msg.run_id = const_cast<char*>(ctx_.identity.run_id.c_str());
+  msg.fingerprint = ctx_.identity.fingerprint;
+  msg.worker_id = options_.worker_id;
+  msg.sequence_number = sequence_number_;
+  msg.policy_version = pending_version_;
+  msg.transitions = dds::borrow_block(pending_);
+  bool written = false;
+  for (int attempt = 0; !written; ++attempt) {
+    written = transitions_writer_.write(msg) == dds::WriteResult::kWritten;
+    if (written) break;
+    // Back pressure (KEEP_ALL): keep trying unless stopping or out of attempts.
+    if (max_attempts > 0 ? attempt + 1 >= max_attempts : stop.load()) break;
+  }
+  pending_.resize(ctx_.shape, pending_capacity_);
+  if (!written) return false;
+  ++sequence_number_;
+  ++messages_;
+  published_ += pending_count_;
+  pending_count_ = 0;
+  return true;
+}
+
+bool RolloutService::poll(std::chrono::nanoseconds wait, const std::atomic<bool>& stop) {
+  take_messages();
+  const uint32_t tpm = static_cast<uint32_t>(ctx_.cfg.dds().transitions_per_message());
+  if (pending_count_ >= tpm) {
+    if (!may_publish(pending_count_)) {
+      waitset_.wait(wait);
+      return false;
+    }
+    publish_pending(stop, 0);
+    take_messages();
+  }
+  if (!has_weights_) {
+    waitset_.wait(wait);
+    return false;
+  }
+  worker_->step(step_rows_.data());
+  if (pending_count_ == 0) pending_version_ = worker_->policy().version();
+  const uint32_t n = static_cast<uint32_t>(worker_->num_envs());
+  rows_to_arrays(step_rows_.data(), n, ctx_.layout, pending_count_, pending_);
+  pending_count_ += n;
+  env_steps_ += n;
+  for (const auto& ep : worker_->finished()) {
+    ++episodes_;
+    const double cov = coverage_index_ >= 0 ? ep.metrics[coverage_index_] : 0.0;
+    const double dist = distance_index_ >= 0 ? ep.metrics[distance_index_] : 0.0;
+    if (recent_return_.size() < kRecentEpisodes) {
+      recent_return_.push_back(ep.episode_return);
+      recent_coverage_.push_back(cov);
+      recent_distance_.push_back(dist);
+    } else {
+      recent_return_[recent_next_] = ep.episode_return;
+      recent_coverage_[recent_next_] = cov;
+      recent_distance_[recent_next_] = dist;
+      recent_next_ = (recent_next_ + 1) % kRecentEpisodes;
+    }
+  }
+  return true;
+}
+
+bool RolloutService::flush(const std::atomic<bool>& stop) { return publish_pending(stop, 0); }
+
+void RolloutService::publish_status() {
+  cimarl_msg_Status& s = status_.message();
+  s.env_steps = env_steps_;
+  s.episodes = episodes_;
+  s.transitions_published = published_;
+  s.policy_version = worker_->policy().version();
+  s.queue_depth = pending_count_;
+  s.write_timeouts = transitions_writer_.timeouts();
+  s.episode_return = mean(recent_return_);
+  s.episode_coverage = mean(recent_coverage_);
+  s.episode_distance = mean(recent_distance_);
+  fill_drops(drops_, s);
+  status_.publish();
+  last_status_s_ = monotonic_seconds();
+}
+
+void RolloutService::run(const std::atomic<bool>& stop) {
+  const double status_period = ctx_.cfg.dds().status_period_ms() / 1000.0;
+  publish_status();
+  while (!stop.load()) {
+    poll(std::chrono::milliseconds(5), stop);
+    if (monotonic_seconds() - last_status_s_ >= status_period) publish_status();
+  }
+  // The rows stepped since the last message are published too (bounded: replay may be gone).
+  if (pending_count_ > 0 && transitions_writer_.matched_readers() > 0) publish_pending(stop, 5);
+  publish_status();
+}
+
+RolloutCounters RolloutService::counters() const {
+  RolloutCounters c;
+  c.env_steps = env_steps_;
+  c.episodes = episodes_;
+  c.transitions_published = published_;
+  c.messages_published = messages_;
+  c.write_timeouts = transitions_writer_.timeouts();
+  c.policy_version = worker_->policy().version();
+  c.weights_received = weights_received_;
+  c.has_weights = has_weights_;
+  c.recent_return = mean(recent_return_);
+  c.recent_coverage = mean(recent_coverage_);
+  c.recent_distance = mean(recent_distance_);
+  return c;
+}
+
+}  // namespace cimarl

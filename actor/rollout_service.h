@@ -1,0 +1,94 @@
+// The rollout worker role: steps rollout.envs environments (rollout.threads threads) with
+// the latest actors, publishes transition batches tagged with worker id, sequence number
+// and the acting policy version, swaps in new weights between steps, reports status.
+// Runs in its own process (`cimarl worker`) or beside the other roles in one (tests).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "actor/rollout.h"
+#include "common/dds/endpoint.h"
+#include "common/dds/messages.h"
+#include "common/dds/validation.h"
+#include "learner/service_context.h"
+
+namespace cimarl {
+
+struct RolloutServiceOptions {
+  uint32_t worker_id = 0;    // the same id across restarts (replay counts the restart)
+  uint64_t incarnation = 0;  // restart count: a restarted worker draws other episodes
+  // Pause while replay's insert budget is used up (replay.max_unserved_rounds).
+  bool follow_insert_budget = true;
+};
+
+struct RolloutCounters {
+  uint64_t env_steps = 0, episodes = 0;
+  uint64_t transitions_published = 0, messages_published = 0;
+  uint64_t write_timeouts = 0;
+  uint64_t policy_version = 0;  // of the actors acting now
+  uint64_t weights_received = 0;
+  bool has_weights = false;
+  double recent_return = 0, recent_coverage = 0, recent_distance = 0;  // last 100 episodes
+};
+
+class RolloutService {
+ public:
+  RolloutService(const ServiceContext& ctx, const dds::Participant& participant,
+                 RolloutServiceOptions options);
+  ~RolloutService();
+
+  // Steps and publishes until `stop`, then publishes what is pending.
+  void run(const std::atomic<bool>& stop);
+  // Takes new weights and statuses, then either steps the envs once or (no weights yet, no
+  // replay, no budget) waits up to `wait`. Returns true if it stepped.
+  bool poll(std::chrono::nanoseconds wait, const std::atomic<bool>& stop);
+  // Publishes the pending rows (at a stop); false if it gave up because of `stop`.
+  bool flush(const std::atomic<bool>& stop);
+  void publish_status();
+
+  RolloutCounters counters() const;
+  const dds::DropCounter& drops() const { return drops_; }
+
+ private:
+  void take_messages();
+  void on_weights(const cimarl_msg_PolicyWeights& msg);
+  void on_status(const cimarl_msg_Status& msg);
+  bool may_publish(uint32_t rows) const;
+  // max_attempts 0: retry timed-out writes until `stop`.
+  bool publish_pending(const std::atomic<bool>& stop, int max_attempts);
+
+  ServiceContext ctx_;
+  RolloutServiceOptions options_;
+  std::unique_ptr<RolloutWorker> worker_;
+  dds::Writer<cimarl_msg_TransitionBatch> transitions_writer_;
+  dds::Reader<cimarl_msg_PolicyWeights> weights_reader_;
+  dds::Reader<cimarl_msg_Status> status_reader_;
+  StatusPublisher status_;
+  ReaderWaitSet waitset_;
+  dds::DropCounter drops_;
+
+  std::vector<float> step_rows_;
+  dds::TransitionArrays pending_;
+  uint32_t pending_capacity_ = 0, pending_count_ = 0;
+  uint64_t sequence_number_ = 0;
+  uint64_t pending_version_ = 0;  // oldest acting version among the pending rows
+  nn::Params next_weights_;
+  uint64_t next_version_ = 0;
+  bool weights_waiting_ = false;
+
+  bool has_budget_ = false;
+  uint64_t budget_ = 0, published_at_budget_ = 0;
+
+  uint64_t env_steps_ = 0, episodes_ = 0, published_ = 0, messages_ = 0, weights_received_ = 0;
+  bool has_weights_ = false;
+  std::vector<double> recent_return_, recent_coverage_, recent_distance_;
+  size_t recent_next_ = 0;
+  int coverage_index_ = -1, distance_index_ = -1;
+  double last_status_s_ = 0;
+};
+
+}  // namespace cimarl

@@ -1,0 +1,533 @@
+// `cimarl launch CONFIG`: replay, learner and K workers as child processes of this binary
+// on this host over loopback DDS (or --dds-config). Shows one progress line, appends the
+// combined counters to <run>/status.jsonl every second, restarts children that die, stops
+// them all in order (workers, learner, replay) and prints the final evaluation.
+#include "cli/launch.h"
+
+#include <fcntl.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
+
+#include "common/config.h"
+#include "common/dds/allocator.h"
+#include "common/dds/endpoint.h"
+#include "common/dds/participant.h"
+#include "common/files.h"
+#include "learner/algorithm.h"
+#include "learner/checkpoint.h"
+#include "learner/evaluate.h"
+#include "learner/service_context.h"
+#include "sim/env.h"
+
+namespace cimarl::cli {
+namespace {
+
+std::atomic<bool> g_launch_stop{false};
+void on_launch_signal(int /*sig*/) { g_launch_stop.store(true); }
+
+struct LaunchArgs {
+  std::string config;
+  std::string out;
+  std::vector<std::string> sets;
+  std::string dds_config;
+  int domain = -1;
+  std::string run_id;
+  int workers = 1;
+  int64_t episodes = -1;
+  int eval_episodes = 1000;
+  int64_t eval_seed = 12345;
+  double grace_s = 10;
+  int max_participants = 32;
+  bool no_progress = false;
+};
+
+struct Child {
+  std::string name;  // "replay", "learner", "worker0" ...
+  std::string role;
+  uint32_t worker_id = 0;
+  pid_t pid = -1;
+  int restarts = 0;
+  bool running = false;
+};
+
+struct StatusKey {
+  std::string role;
+  uint64_t instance_id;
+  int64_t pid;
+  bool operator<(const StatusKey& o) const {
+    return std::tie(role, instance_id, pid) < std::tie(o.role, o.instance_id, o.pid);
+  }
+};
+
+struct StatusCopy {
+  cimarl_msg_Status msg{};  // strings cleared: only numbers are kept
+  double received_s = 0;
+};
+
+class Launcher {
+ public:
+  Launcher(const LaunchArgs& args, config::ExperimentConfig cfg, std::string run_dir)
+      : args_(args), cfg_(std::move(cfg)), run_dir_(std::move(run_dir)) {
+    char buf[4096];
+    const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+    if (n <= 0) throw std::runtime_error("cannot read /proc/self/exe");
+    exe_ = std::string(buf, static_cast<size_t>(n));
+  }
+
+  int run();
+
+ private:
+  std::vector<std::string> child_argv(const Child& c) const;
+  void spawn(Child& c);
+  void reap(bool restart);
+  void take_statuses();
+  nlohmann::json combined() const;
+  void write_children_file() const;
+  void print_progress(const nlohmann::json& s, bool final_line);
+  void stop_children(const std::vector<Child*>& which);
+  bool all_exited(const std::vector<Child*>& which) const;
+
+  LaunchArgs args_;
+  config::ExperimentConfig cfg_;
+  std::string run_dir_;
+  std::string exe_;
+  std::string config_path_;
+  std::vector<Child> children_;
+  std::unique_ptr<ServiceContext> ctx_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Reader<cimarl_msg_Status>> status_reader_;
+  std::map<StatusKey, StatusCopy> statuses_;
+  dds::DropCounter drops_{"launcher"};
+  bool stopping_ = false;
+  double start_s_ = 0;
+  double last_progress_s_ = 0;
+  uint64_t last_env_steps_ = 0;
+  int64_t last_updates_ = 0;
+};
+
+std::vector<std::string> Launcher::child_argv(const Child& c) const {
+  std::vector<std::string> argv = {exe_,
+                                   c.role,
+                                   config_path_,
+                                   "--domain",
+                                   std::to_string(cfg_.dds().domain()),
+                                   "--max-participants",
+                                   std::to_string(args_.max_participants)};
+  if (!cfg_.dds().config_file().empty()) {
+    argv.push_back("--dds-config");
+    argv.push_back(cfg_.dds().config_file());
+  }
+  if (c.role == "worker") {
+    argv.push_back("--worker-id");
+    argv.push_back(std::to_string(c.worker_id));
+    argv.push_back("--incarnation");
+    argv.push_back(std::to_string(c.restarts));
+  } else {
+    argv.push_back("--out");
+    argv.push_back(run_dir_);
+  }
+  return argv;
+}
+
+void Launcher::spawn(Child& c) {
+  const std::vector<std::string> argv = child_argv(c);
+  const std::string log_path = run_dir_ + "/logs/" + c.name + ".log";
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed for " + c.name);
+  if (pid == 0) {
+    // Child: die with the launcher, own process group (Ctrl-C goes to the launcher, which
+    // stops the children in order), output to the run's logs/.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(1);
+    setpgid(0, 0);
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    std::vector<char*> cargv;
+    for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
+    cargv.push_back(nullptr);
+    execv(exe_.c_str(), cargv.data());
+    _exit(127);
+  }
+  c.pid = pid;
+  c.running = true;
+  spdlog::info("launch: started {} (pid {}){}", c.name, pid,
+               c.restarts > 0 ? " restart " + std::to_string(c.restarts) : "");
+  write_children_file();
+}
+
+void Launcher::write_children_file() const {
+  nlohmann::json j;
+  j["launcher"] = getpid();
+  nlohmann::json workers = nlohmann::json::array();
+  for (const Child& c : children_) {
+    if (c.role == "worker") {
+      workers.push_back(c.running ? c.pid : -1);
+    } else {
+      j[c.role] = c.running ? c.pid : -1;
+    }
+  }
+  j["workers"] = workers;
+  write_file_atomic(run_dir_ + "/children.json", j.dump() + "\n");
+}
+
+void Launcher::reap(bool restart) {
+  for (;;) {
+    int wstatus = 0;
+    const pid_t pid = waitpid(-1, &wstatus, WNOHANG);
+    if (pid <= 0) return;
+    for (Child& c : children_) {
+      if (c.pid != pid || !c.running) continue;
+      c.running = false;
+      const std::string how = WIFSIGNALED(wstatus)
+                                  ? "killed by signal " + std::to_string(WTERMSIG(wstatus))
+                                  : "exit code " + std::to_string(WEXITSTATUS(wstatus));
+      if (restart && !stopping_) {
+        spdlog::warn("launch: {} (pid {}) died ({}); restarting", c.name, pid, how);
+        ++c.restarts;
+        spawn(c);
+      } else {
+        spdlog::info("launch: {} (pid {}) ended ({})", c.name, pid, how);
+        write_children_file();
+      }
+    }
+  }
+}
+
+void Launcher::take_statuses() {
+  const double now = monotonic_seconds();
+  status_reader_->take([&](const cimarl_msg_Status& m) {
+    const dds::DropReason reason = dds::validate(m, ctx_->identity);
+    if (reason != dds::DropReason::kNone) {
+      drops_.count(reason, std::string("topic cimarl/status, role ") + (m.role ? m.role : "?"));
+      return;
+    }
+    StatusCopy& copy = statuses_[{m.role, m.instance_id, m.process_id}];
+    copy.msg = m;
+    copy.msg.run_id = copy.msg.experiment = copy.msg.role = nullptr;
+    copy.received_s = now;
+  });
+}
+
+nlohmann::json Launcher::combined() const {
+  uint64_t env_steps = 0, episodes = 0, published = 0;
+  double ret = 0, cov = 0;
+  int reporting = 0;
+  const cimarl_msg_Status* replay = nullptr;
+  const cimarl_msg_Status* learner = nullptr;
+  double replay_t = -1, learner_t = -1;
+  uint64_t drop[5] = {drops_.count_of(dds::DropReason::kForeignRun),
+                      drops_.count_of(dds::DropReason::kFingerprintMismatch),
+                      drops_.count_of(dds::DropReason::kBadSize),
+                      drops_.count_of(dds::DropReason::kNonFinite),
+                      drops_.count_of(dds::DropReason::kBadChecksum)};
+  std::map<uint64_t, std::pair<double, const cimarl_msg_Status*>> latest_worker;
+  for (const auto& [key, s] : statuses_) {
+    const cimarl_msg_Status& m = s.msg;
+    drop[0] += m.dropped_foreign_run;
+    drop[1] += m.dropped_fingerprint_mismatch;
+    drop[2] += m.dropped_bad_size;
+    drop[3] += m.dropped_non_finite;
+    drop[4] += m.dropped_bad_checksum;
+    if (key.role == "worker") {
+      env_steps += m.env_steps;
+      episodes += m.episodes;
+      published += m.transitions_published;
+      auto& lw = latest_worker[key.instance_id];
+      if (s.received_s > lw.first) lw = {s.received_s, &m};
+    } else if (key.role == "replay" && s.received_s > replay_t) {
+      replay = &m;
+      replay_t = s.received_s;
+    } else if (key.role == "learner" && s.received_s > learner_t) {
+      learner = &m;
+      learner_t = s.received_s;
+    }
+  }
+  for (const auto& [id, lw] : latest_worker) {
+    if (lw.second->episodes == 0) continue;
+    ret += lw.second->episode_return;
+    cov += lw.second->episode_coverage;
+    ++reporting;
+  }
+  int worker_restarts = 0, replay_restarts = 0, learner_restarts = 0;
+  nlohmann::json pids, worker_pids = nlohmann::json::array();
+  for (const Child& c : children_) {
+    if (c.role == "worker") {
+      worker_restarts += c.restarts;
+      worker_pids.push_back(c.running ? c.pid : -1);
+    } else {
+      (c.role == "replay" ? replay_restarts : learner_restarts) = c.restarts;
+      pids[c.role] = c.running ? c.pid : -1;
+    }
+  }
+  pids["workers"] = worker_pids;
+  nlohmann::json j;
+  j["time_s"] = monotonic_seconds() - start_s_;
+  j["env_steps"] = env_steps;
+  j["episodes"] = episodes;
+  j["transitions_published"] = published;
+  j["transitions_stored"] = replay ? replay->transitions_stored : 0;
+  j["transition_gaps"] = replay ? replay->transition_gaps : 0;
+  j["replay_size"] = replay ? replay->replay_size : 0;
+  j["samples_served"] = replay ? replay->samples_served : 0;
+  j["updates"] = learner ? learner->updates : 0;
+  j["policy_version"] = learner ? learner->policy_version : 0;
+  j["policy_lag"] = {{"p50", learner ? learner->policy_lag_p50 : 0},
+                     {"p90", learner ? learner->policy_lag_p90 : 0},
+                     {"max", learner ? learner->policy_lag_max : 0}};
+  j["learner_wait_fraction"] = learner ? learner->wait_fraction : 0.0;
+  j["episode_return"] = reporting > 0 ? ret / reporting : 0.0;
+  j["episode_coverage"] = reporting > 0 ? cov / reporting : 0.0;
+  j["worker_restarts"] = worker_restarts;
+  j["replay_restarts"] = replay_restarts;
+  j["learner_restarts"] = learner_restarts;
+  j["dropped"] = {{"foreign_run", drop[0]},
+                  {"fingerprint_mismatch", drop[1]},
+                  {"bad_size", drop[2]},
+                  {"non_finite", drop[3]},
+                  {"bad_checksum", drop[4]}};
+  j["pids"] = pids;
+  return j;
+}
+
+void Launcher::print_progress(const nlohmann::json& s, bool final_line) {
+  if (args_.no_progress && !final_line) return;
+  const double now = monotonic_seconds();
+  const double dt = std::max(1e-9, now - last_progress_s_);
+  const uint64_t steps = s["env_steps"].get<uint64_t>();
+  const int64_t updates = s["updates"].get<int64_t>();
+  const double sps = (steps >= last_env_steps_ ? steps - last_env_steps_ : 0) / dt;
+  const double ups = (updates >= last_updates_ ? updates - last_updates_ : 0) / dt;
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  std::fprintf(stderr,
+               "%s[launch] ep %llu/%lld | %.0f steps/s | %.1f upd/s | lag p50 %llu p90 %llu | "
+               "replay %llu | return %.2f | coverage %.2f | restarts %d/%d/%d%s",
+               tty ? "\r" : "", static_cast<unsigned long long>(s["episodes"].get<uint64_t>()),
+               static_cast<long long>(cfg_.train().episodes()), sps, ups,
+               static_cast<unsigned long long>(s["policy_lag"]["p50"].get<uint64_t>()),
+               static_cast<unsigned long long>(s["policy_lag"]["p90"].get<uint64_t>()),
+               static_cast<unsigned long long>(s["replay_size"].get<uint64_t>()),
+               s["episode_return"].get<double>(), s["episode_coverage"].get<double>(),
+               s["worker_restarts"].get<int>(), s["replay_restarts"].get<int>(),
+               s["learner_restarts"].get<int>(), (final_line || !tty) ? "\n" : "   ");
+  std::fflush(stderr);
+  last_progress_s_ = now;
+  last_env_steps_ = steps;
+  last_updates_ = updates;
+}
+
+bool Launcher::all_exited(const std::vector<Child*>& which) const {
+  for (const Child* c : which) {
+    if (c->running) return false;
+  }
+  return true;
+}
+
+void Launcher::stop_children(const std::vector<Child*>& which) {
+  for (Child* c : which) {
+    if (c->running) kill(c->pid, SIGTERM);
+  }
+  const double deadline = monotonic_seconds() + args_.grace_s;
+  while (!all_exited(which) && monotonic_seconds() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    take_statuses();
+    reap(false);
+  }
+  for (Child* c : which) {
+    if (!c->running) continue;
+    spdlog::warn("launch: {} (pid {}) did not stop within {} s; SIGKILL", c->name, c->pid,
+                 args_.grace_s);
+    kill(c->pid, SIGKILL);
+    waitpid(c->pid, nullptr, 0);
+    c->running = false;
+  }
+  write_children_file();
+}
+
+int Launcher::run() {
+  make_dirs(run_dir_ + "/logs");
+  config_path_ = run_dir_ + "/config.pbtxt";
+  write_file_atomic(config_path_, to_text(cfg_));
+  ctx_ = std::make_unique<ServiceContext>(make_service_context(cfg_));
+  dds::ParticipantOptions po;
+  po.domain_id = cfg_.dds().domain();
+  po.config_file = cfg_.dds().config_file();
+  po.max_participants = args_.max_participants;
+  participant_ = std::make_unique<dds::Participant>(po);
+  status_reader_ = std::make_unique<dds::Reader<cimarl_msg_Status>>(*participant_);
+  spdlog::info("launch: run {} in {} on domain {} ({}), {} workers, until {} episodes",
+               ctx_->identity.run_id, run_dir_, po.domain_id,
+               participant_->domain().config().source, args_.workers, cfg_.train().episodes());
+
+  children_.push_back({"replay", "replay"});
+  children_.push_back({"learner", "learner"});
+  for (int k = 0; k < args_.workers; ++k) {
+    Child w{"worker" + std::to_string(k), "worker"};
+    w.worker_id = static_cast<uint32_t>(k);
+    children_.push_back(w);
+  }
+  start_s_ = last_progress_s_ = monotonic_seconds();
+  for (Child& c : children_) spawn(c);
+
+  std::FILE* jsonl = std::fopen((run_dir_ + "/status.jsonl").c_str(), "a");
+  if (jsonl == nullptr) throw std::runtime_error(run_dir_ + "/status.jsonl: cannot open");
+  double next_line = monotonic_seconds() + 1.0;
+  bool reached = false;
+  auto write_line = [&](bool final_line) {
+    const nlohmann::json s = combined();
+    std::fprintf(jsonl, "%s\n", s.dump().c_str());
+    std::fflush(jsonl);
+    print_progress(s, final_line);
+    return s;
+  };
+  while (!g_launch_stop.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    take_statuses();
+    reap(true);
+    if (monotonic_seconds() >= next_line) {
+      write_line(false);
+      next_line += 1.0;
+    }
+    if (combined()["episodes"].get<int64_t>() >= cfg_.train().episodes()) {
+      reached = true;
+      break;
+    }
+  }
+  stopping_ = true;
+  std::fprintf(stderr, "\n");
+  spdlog::info("launch: {}; stopping workers, then learner and replay",
+               reached ? "episodes reached" : "stop requested");
+  std::vector<Child*> workers, learner, replay;
+  for (Child& c : children_) {
+    (c.role == "worker" ? workers : (c.role == "learner" ? learner : replay)).push_back(&c);
+  }
+  stop_children(workers);
+  // Let replay store what the workers published last (bounded).
+  const double drain_deadline = monotonic_seconds() + 3.0;
+  while (monotonic_seconds() < drain_deadline) {
+    take_statuses();
+    const nlohmann::json s = combined();
+    if (s["transitions_stored"].get<uint64_t>() >= s["transitions_published"].get<uint64_t>()) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  stop_children(learner);
+  stop_children(replay);
+  take_statuses();
+  const nlohmann::json last = write_line(true);
+  std::fclose(jsonl);
+
+  std::string used;
+  const proto::Checkpoint ckpt = read_latest_checkpoint(run_dir_, &used);
+  auto algorithm = make_algorithm(cfg_, ctx_->layout);
+  algorithm->load(ckpt.learner());
+  const EvalResult r = evaluate(cfg_, algorithm->policy().block(), args_.eval_episodes,
+                                static_cast<uint64_t>(args_.eval_seed));
+  std::printf(
+      "run %s: %llu episodes, %llu env steps, %lld updates, %d worker restarts; "
+      "checkpoint %s\n",
+      run_dir_.c_str(), static_cast<unsigned long long>(last["episodes"].get<uint64_t>()),
+      static_cast<unsigned long long>(last["env_steps"].get<uint64_t>()),
+      static_cast<long long>(algorithm->updates()), last["worker_restarts"].get<int>(),
+      used.c_str());
+  std::printf(
+      "eval over %d episodes (seed %lld, no exploration): coverage %.3f +- %.3f, "
+      "distance %.3f +- %.3f, return %.3f\n",
+      r.episodes, static_cast<long long>(args_.eval_seed), r.coverage_mean, r.coverage_std,
+      r.distance_mean, r.distance_std, r.return_mean);
+  std::printf("%s\n", to_json(r).c_str());
+  std::fflush(stdout);
+  return reached ? 0 : 130;
+}
+
+std::string default_launch_dir(const config::ExperimentConfig& cfg) {
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::localtime(&now));
+  return "runs/launch_" + cfg.algorithm() + "_" + cfg.scenario() + "_seed" +
+         std::to_string(cfg.seed()) + "_" + stamp;
+}
+
+void run_launch(const LaunchArgs& a, CommandContext& ctx) {
+  dds::configure_allocator_for_dds();
+  std::signal(SIGINT, on_launch_signal);
+  std::signal(SIGTERM, on_launch_signal);
+  config::ExperimentConfig cfg = load_config_file(a.config);
+  apply_overrides(cfg, a.sets);
+  if (a.episodes >= 0) cfg.mutable_train()->set_episodes(a.episodes);
+  if (a.domain >= 0) cfg.mutable_dds()->set_domain(a.domain);
+  if (!a.dds_config.empty()) {
+    cfg.mutable_dds()->set_config_file(std::filesystem::absolute(a.dds_config).string());
+  }
+  if (!a.run_id.empty()) cfg.mutable_dds()->set_run_id(a.run_id);
+  if (cfg.dds().run_id().empty()) cfg.mutable_dds()->set_run_id(generate_run_id(cfg));
+  validate(cfg, a.config);
+  if (a.workers < 1 || a.workers + 3 > a.max_participants) {
+    throw std::invalid_argument("--workers must be in 1.." +
+                                std::to_string(a.max_participants - 3) + " (--max-participants " +
+                                std::to_string(a.max_participants) + "), got " +
+                                std::to_string(a.workers));
+  }
+  const std::string run_dir =
+      std::filesystem::absolute(a.out.empty() ? default_launch_dir(cfg) : a.out).string();
+  Launcher launcher(a, cfg, run_dir);
+  ctx.exit_code = launcher.run();
+}
+
+}  // namespace
+
+void register_launch_command(CLI::App& app, CommandContext& ctx) {
+  auto a = std::make_shared<LaunchArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "launch",
+      "Distributed training on this host: replay, learner and K workers as processes over DDS "
+      "(built-in loopback configuration unless --dds-config); restarts children that die, "
+      "writes <out>/status.jsonl every second, stops on Ctrl-C/SIGTERM or after --episodes, "
+      "then evaluates the final checkpoint (last line: the JSON of `cimarl eval --json`)");
+  cmd->add_option("config", a->config, "Experiment config (configs/*.pbtxt)")->required();
+  cmd->add_option("--workers", a->workers, "Rollout worker processes")->capture_default_str();
+  cmd->add_option("--out", a->out,
+                  "Run directory (default runs/launch_<algo>_<scenario>_seed<S>_<time>)");
+  cmd->add_option("--episodes", a->episodes,
+                  "Stop when the workers' episodes reach this (default train.episodes)");
+  cmd->add_option("--set", a->sets, "Override a config field: field.path=value (repeatable)");
+  cmd->add_option("--dds-config", a->dds_config,
+                  "Cyclone XML configuration (default: CYCLONEDDS_URI, else built-in loopback)");
+  cmd->add_option("--domain", a->domain, "DDS domain id 0..232 (default: the config's dds.domain)");
+  cmd->add_option("--run-id", a->run_id,
+                  "Run id (default: the config's dds.run_id, else generated)");
+  cmd->add_option("--eval-episodes", a->eval_episodes, "Episodes of the final evaluation")
+      ->capture_default_str();
+  cmd->add_option("--eval-seed", a->eval_seed, "Seed of the final evaluation")
+      ->capture_default_str();
+  cmd->add_option("--grace", a->grace_s, "Seconds between SIGTERM and SIGKILL at a stop")
+      ->capture_default_str();
+  cmd->add_option("--max-participants", a->max_participants,
+                  "MaxAutoParticipantIndex of the built-in loopback configuration")
+      ->capture_default_str();
+  cmd->add_flag("--no-progress", a->no_progress, "No live progress line");
+  cmd->callback([a, &ctx] { run_launch(*a, ctx); });
+}
+
+}  // namespace cimarl::cli

@@ -1,0 +1,372 @@
+#include "learner/learner_service.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "common/config.h"
+#include "common/dds/error.h"
+#include "common/files.h"
+#include "learner/checkpoint.h"
+
+namespace cimarl {
+namespace {
+
+constexpr int kKeepCheckpoints = 3;
+constexpr size_t kLagWindow = 1000;
+
+uint32_t publication_total_matched(dds_entity_t writer) {
+  dds_publication_matched_status_t status{};
+  dds::check_return(dds_get_publication_matched_status(writer, &status),
+                    "reading the publication-matched status");
+  return status.total_count;
+}
+
+}  // namespace
+
+LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant& participant,
+                               LearnerServiceOptions options)
+    : ctx_(ctx),
+      options_(std::move(options)),
+      algorithm_(make_algorithm(ctx.cfg, ctx.layout)),
+      requests_writer_(participant),
+      batches_reader_(participant),
+      weights_writer_(participant),
+      status_reader_(participant),
+      status_(ctx, participant, "learner", options_.instance_id),
+      waitset_(participant) {
+  if (options_.learner_id == 0) options_.learner_id = static_cast<uint32_t>(::getpid());
+  waitset_.attach(batches_reader_);
+  waitset_.attach(status_reader_);
+  const size_t round = static_cast<size_t>(ctx_.batches_per_round);
+  const size_t capacity = 2 * round + static_cast<size_t>(ctx_.cfg.replay().prefetch_batches());
+  const size_t slot_floats =
+      static_cast<size_t>(ctx_.cfg.train().batch_size()) * ctx_.layout.row_width();
+  slots_.assign(capacity, std::vector<float>(slot_floats));
+  round_ptrs_.resize(algorithm_->batches_per_round());
+  lags_.reserve(kLagWindow);
+  next_log_ = ctx_.cfg.train().log_every_episodes();
+  next_checkpoint_ = ctx_.cfg.train().checkpoint_every_episodes();
+  if (!options_.run_dir.empty()) {
+    make_dirs(options_.run_dir);
+    if (options_.resume) resume_from_checkpoint();
+    if (!std::filesystem::exists(options_.run_dir + "/config.pbtxt")) {
+      write_file_atomic(options_.run_dir + "/config.pbtxt", to_text(ctx_.cfg));
+    }
+    const std::string path = options_.run_dir + "/metrics.csv";
+    const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
+    csv_ = std::fopen(path.c_str(), "a");
+    if (csv_ == nullptr) throw std::runtime_error(path + ": cannot open for appending");
+    if (fresh) {
+      std::fprintf(csv_, "episode,env_steps,updates,wall_s,return,coverage,distance");
+      for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%s", m.name.c_str());
+      std::fprintf(csv_, "\n");
+      std::fflush(csv_);
+    }
+  }
+  start_s_ = last_checkpoint_s_ = last_batch_s_ = monotonic_seconds();
+}
+
+LearnerService::~LearnerService() {
+  if (csv_ != nullptr) std::fclose(csv_);
+}
+
+void LearnerService::resume_from_checkpoint() {
+  if (list_checkpoints(options_.run_dir).empty()) return;
+  std::string used;
+  const proto::Checkpoint ckpt = read_latest_checkpoint(options_.run_dir, &used);
+  if (ckpt.algorithm() != ctx_.cfg.algorithm() || ckpt.scenario() != ctx_.cfg.scenario()) {
+    throw std::runtime_error(used + ": checkpoint of " + ckpt.algorithm() + " on " +
+                             ckpt.scenario() + ", this run is " + ctx_.cfg.algorithm() + " on " +
+                             ctx_.cfg.scenario());
+  }
+  algorithm_->load(ckpt.learner());
+  for (const auto& w : ckpt.worker_progress()) {
+    WorkerReport& r = workers_[{w.worker_id(), w.process_id()}];
+    r.episodes = w.episodes();
+    r.env_steps = w.env_steps();
+  }
+  resumed_updates_ = algorithm_->updates();
+  resumed_version_ = algorithm_->policy().version();
+  const int64_t every_log = ctx_.cfg.train().log_every_episodes();
+  const int64_t every_ckpt = ctx_.cfg.train().checkpoint_every_episodes();
+  next_log_ = (ckpt.episodes() / every_log + 1) * every_log;
+  next_checkpoint_ = (ckpt.episodes() / every_ckpt + 1) * every_ckpt;
+  write_file_atomic(options_.run_dir + "/learner_resume.json",
+                    "{\"checkpoint\": \"" + used +
+                        "\", \"updates\": " + std::to_string(resumed_updates_) +
+                        ", \"policy_version\": " + std::to_string(resumed_version_) +
+                        ", \"episodes\": " + std::to_string(ckpt.episodes()) + "}\n");
+  spdlog::info("learner: resumed from {}: {} updates, weight version {}, {} episodes", used,
+               resumed_updates_, resumed_version_, ckpt.episodes());
+}
+
+int64_t LearnerService::total_episodes() const {
+  int64_t n = 0;
+  for (const auto& [key, r] : workers_) n += r.episodes;
+  return n;
+}
+
+int64_t LearnerService::total_env_steps() const {
+  int64_t n = 0;
+  for (const auto& [key, r] : workers_) n += r.env_steps;
+  return n;
+}
+
+void LearnerService::publish_weights() {
+  const PolicySet& policy = algorithm_->policy();
+  const cimarl_msg_PolicyWeights msg =
+      dds::borrow_policy_weights(ctx_.identity.run_id, ctx_.identity.fingerprint, policy.version(),
+                                 policy.block().data(), policy.block().size());
+  // KEEP_LAST 1: a newer version replaces an unsent one, so this does not block for long.
+  weights_writer_.write(msg);
+  ++weights_published_;
+}
+
+void LearnerService::ensure_requests() {
+  if (requests_writer_.matched_readers() == 0) return;  // no replay (yet, or any more)
+  const uint32_t total = publication_total_matched(requests_writer_.handle());
+  const double now = monotonic_seconds();
+  const bool new_replay = total != seen_replay_readers_;
+  const bool silent =
+      outstanding_ > 0 && now - last_batch_s_ > options_.resend_after.count() / 1000.0;
+  if (new_replay || silent) {
+    // Requests sent before may have gone to a replay that no longer exists.
+    if (outstanding_ > 0) {
+      ++resends_;
+      spdlog::info("learner: {}; asking again for {} batches",
+                   new_replay ? "a replay service joined" : "no batch for a while", outstanding_);
+    }
+    outstanding_ = 0;
+    seen_replay_readers_ = total;
+    last_batch_s_ = now;
+  }
+  const uint64_t round = static_cast<uint64_t>(ctx_.batches_per_round);
+  const uint64_t target = round + static_cast<uint64_t>(ctx_.cfg.replay().prefetch_batches());
+  while (ready_count_ + outstanding_ < target) {
+    cimarl_msg_SampleRequest req{};
+    req.run_id = const_cast<char*>(ctx_.identity.run_id.c_str());
+    req.fingerprint = ctx_.identity.fingerprint;
+    req.request_id = next_request_id_++;
+    req.learner_id = options_.learner_id;
+    req.batch_size = static_cast<uint32_t>(ctx_.cfg.train().batch_size());
+    req.n_batches = static_cast<uint32_t>(round);
+    if (requests_writer_.write(req) != dds::WriteResult::kWritten) return;  // try next pass
+    ++requests_sent_;
+    outstanding_ += round;
+  }
+}
+
+void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
+  dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.shape);
+  if (reason == dds::DropReason::kNone &&
+      msg.transitions.count != static_cast<uint32_t>(ctx_.cfg.train().batch_size())) {
+    reason = dds::DropReason::kBadSize;
+  }
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(reason, "topic cimarl/sample_batches, request " + std::to_string(msg.request_id));
+    return;
+  }
+  if (msg.learner_id != options_.learner_id || ready_count_ == slots_.size()) {
+    ++batches_ignored_;
+    return;
+  }
+  const size_t slot = (ready_head_ + ready_count_) % slots_.size();
+  block_to_rows(msg.transitions, ctx_.layout, slots_[slot].data());
+  ++ready_count_;
+  ++batches_received_;
+  if (outstanding_ > 0) --outstanding_;
+  last_batch_s_ = monotonic_seconds();
+}
+
+void LearnerService::on_status(const cimarl_msg_Status& msg) {
+  const dds::DropReason reason = dds::validate(msg, ctx_.identity);
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(
+        reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
+    return;
+  }
+  if (std::string(msg.role) != "worker") return;
+  WorkerReport& r = workers_[{msg.instance_id, msg.process_id}];
+  r.episodes = std::max<int64_t>(r.episodes, static_cast<int64_t>(msg.episodes));
+  r.env_steps = std::max<int64_t>(r.env_steps, static_cast<int64_t>(msg.env_steps));
+  r.episode_return = msg.episode_return;
+  r.coverage = msg.episode_coverage;
+  r.distance = msg.episode_distance;
+  const uint64_t version = algorithm_->policy().version();
+  const uint64_t lag = version > msg.policy_version ? version - msg.policy_version : 0;
+  if (lags_.size() < kLagWindow) {
+    lags_.push_back(lag);
+  } else {
+    lags_[lag_next_] = lag;
+    lag_next_ = (lag_next_ + 1) % kLagWindow;
+  }
+}
+
+void LearnerService::update_round() {
+  const int per_update = algorithm_->batches_per_round();
+  for (int u = 0; u < ctx_.cfg.train().updates_per_round(); ++u) {
+    for (int k = 0; k < per_update; ++k) {
+      round_ptrs_[k] = slots_[(ready_head_ + k) % slots_.size()].data();
+    }
+    algorithm_->update_round(round_ptrs_.data());
+    ready_head_ = (ready_head_ + per_update) % slots_.size();
+    ready_count_ -= per_update;
+  }
+  publish_weights();
+}
+
+int LearnerService::poll(std::chrono::nanoseconds wait) {
+  ensure_requests();
+  const size_t round = static_cast<size_t>(ctx_.batches_per_round);
+  auto take_all = [this] {
+    size_t n = 0;
+    for (;;) {
+      const size_t k = batches_reader_.take([this](const cimarl_msg_SampleBatch& m) {
+        on_batch(m);
+      }) + status_reader_.take([this](const cimarl_msg_Status& m) { on_status(m); });
+      n += k;
+      if (k == 0) return n;
+    }
+  };
+  take_all();
+  if (ready_count_ < round && wait.count() > 0) {
+    const double t0 = monotonic_seconds();
+    waitset_.wait(wait);
+    if (first_round_s_ >= 0) wait_s_ += monotonic_seconds() - t0;
+    take_all();
+  }
+  int rounds = 0;
+  while (ready_count_ >= round) {
+    if (first_round_s_ < 0) first_round_s_ = monotonic_seconds();
+    update_round();
+    ++rounds;
+    ensure_requests();  // keep replay busy while the next round computes
+    take_all();
+  }
+  if (rounds > 0) {
+    log_metrics();
+    maybe_checkpoint();
+  }
+  return rounds;
+}
+
+void LearnerService::log_metrics() {
+  const int64_t episodes = total_episodes();
+  if (csv_ == nullptr || episodes < next_log_) return;
+  double ret = 0, cov = 0, dist = 0;
+  int n = 0;
+  for (const auto& [key, r] : workers_) {
+    if (r.episodes == 0) continue;
+    ret += r.episode_return;
+    cov += r.coverage;
+    dist += r.distance;
+    ++n;
+  }
+  if (n > 0) ret /= n, cov /= n, dist /= n;
+  std::fprintf(csv_, "%lld,%lld,%lld,%.3f,%.6g,%.6g,%.6g", static_cast<long long>(episodes),
+               static_cast<long long>(total_env_steps()),
+               static_cast<long long>(algorithm_->updates()), monotonic_seconds() - start_s_, ret,
+               cov, dist);
+  for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%.6g", m.value);
+  std::fprintf(csv_, "\n");
+  std::fflush(csv_);
+  while (next_log_ <= episodes) next_log_ += ctx_.cfg.train().log_every_episodes();
+}
+
+void LearnerService::maybe_checkpoint() {
+  if (options_.run_dir.empty()) return;
+  const int64_t episodes = total_episodes();
+  const double period = ctx_.cfg.dds().checkpoint_period_s();
+  if (episodes >= next_checkpoint_ ||
+      (period > 0 && monotonic_seconds() - last_checkpoint_s_ >= period)) {
+    checkpoint();
+    while (next_checkpoint_ <= episodes) {
+      next_checkpoint_ += ctx_.cfg.train().checkpoint_every_episodes();
+    }
+  }
+}
+
+void LearnerService::checkpoint() {
+  if (options_.run_dir.empty()) return;
+  proto::Checkpoint c;
+  c.set_format_version(1);
+  c.set_config_text(to_text(ctx_.cfg));
+  c.set_scenario(ctx_.cfg.scenario());
+  c.set_algorithm(ctx_.cfg.algorithm());
+  c.set_episodes(total_episodes());
+  c.set_env_steps(total_env_steps());
+  algorithm_->save(c.mutable_learner());
+  for (const auto& [key, r] : workers_) {
+    proto::WorkerProgress* w = c.add_worker_progress();
+    w->set_worker_id(key.first);
+    w->set_process_id(key.second);
+    w->set_episodes(r.episodes);
+    w->set_env_steps(r.env_steps);
+  }
+  make_dirs(checkpoint_dir(options_.run_dir));
+  write_checkpoint(checkpoint_path(options_.run_dir, c.episodes()), c);
+  prune_checkpoints(options_.run_dir, kKeepCheckpoints);
+  ++checkpoints_;
+  last_checkpoint_s_ = monotonic_seconds();
+}
+
+void LearnerService::publish_status() {
+  cimarl_msg_Status& s = status_.message();
+  const LearnerCounters c = counters();
+  s.updates = static_cast<uint64_t>(c.updates);
+  s.policy_version = c.policy_version;
+  s.episodes = static_cast<uint64_t>(c.episodes);
+  s.env_steps = static_cast<uint64_t>(c.env_steps);
+  s.samples_served = c.batches_received * static_cast<uint64_t>(ctx_.cfg.train().batch_size());
+  s.queue_depth = ready_count_;
+  s.policy_lag = c.lag.p50;
+  s.policy_lag_p50 = c.lag.p50;
+  s.policy_lag_p90 = c.lag.p90;
+  s.policy_lag_max = c.lag.max;
+  s.wait_fraction = c.active_s > 0 ? c.wait_s / c.active_s : 0.0;
+  s.write_timeouts = requests_writer_.timeouts() + weights_writer_.timeouts();
+  fill_drops(drops_, s);
+  status_.publish();
+  last_status_s_ = monotonic_seconds();
+}
+
+void LearnerService::run(const std::atomic<bool>& stop) {
+  const double status_period = ctx_.cfg.dds().status_period_ms() / 1000.0;
+  publish_weights();
+  publish_status();
+  while (!stop.load()) {
+    poll(std::chrono::milliseconds(20));
+    if (monotonic_seconds() - last_status_s_ >= status_period) publish_status();
+  }
+  checkpoint();
+  publish_status();
+  spdlog::info("learner: stopped after {} updates (weight version {})", algorithm_->updates(),
+               algorithm_->policy().version());
+}
+
+LearnerCounters LearnerService::counters() const {
+  LearnerCounters c;
+  c.updates = algorithm_->updates();
+  c.policy_version = algorithm_->policy().version();
+  c.batches_received = batches_received_;
+  c.batches_ignored = batches_ignored_;
+  c.requests_sent = requests_sent_;
+  c.resends = resends_;
+  c.weights_published = weights_published_;
+  c.checkpoints = checkpoints_;
+  c.episodes = total_episodes();
+  c.env_steps = total_env_steps();
+  c.wait_s = wait_s_;
+  c.active_s = first_round_s_ >= 0 ? monotonic_seconds() - first_round_s_ : 0.0;
+  c.lag = summarize_lags(lags_);
+  c.resumed_updates = resumed_updates_;
+  c.resumed_version = resumed_version_;
+  return c;
+}
+
+}  // namespace cimarl

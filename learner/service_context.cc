@@ -1,0 +1,181 @@
+#include "learner/service_context.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <ctime>
+#include <stdexcept>
+
+#include "common/dds/error.h"
+#include "learner/algorithm.h"
+#include "sim/env.h"
+
+namespace cimarl {
+
+ServiceContext make_service_context(const config::ExperimentConfig& cfg) {
+  if (cfg.dds().run_id().empty()) {
+    throw std::invalid_argument("dds.run_id is empty: every role of a run needs the same run id");
+  }
+  if (cfg.dds().transitions_per_message() < 1 || cfg.dds().transitions_per_message() > 100000) {
+    throw std::invalid_argument("dds.transitions_per_message must be in 1..100000, got " +
+                                std::to_string(cfg.dds().transitions_per_message()));
+  }
+  if (cfg.dds().status_period_ms() < 1) {
+    throw std::invalid_argument("dds.status_period_ms must be >= 1, got " +
+                                std::to_string(cfg.dds().status_period_ms()));
+  }
+  if (cfg.replay().samples_per_insert() < 0 || cfg.replay().prefetch_batches() < 0 ||
+      cfg.replay().max_unserved_rounds() < 0 || cfg.replay().snapshot_period_s() < 0) {
+    throw std::invalid_argument(
+        "replay.samples_per_insert, prefetch_batches, max_unserved_rounds and "
+        "snapshot_period_s must be >= 0");
+  }
+  ServiceContext ctx;
+  ctx.cfg = cfg;
+  sim::EnvOptions probe;
+  probe.scenario = cfg.scenario();
+  const sim::EnvSpec spec = sim::make_env(probe)->spec();
+  ctx.layout = TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim};
+  ctx.shape = dds::TransitionShape{static_cast<uint32_t>(spec.n_agents),
+                                   static_cast<uint32_t>(spec.obs_dim),
+                                   static_cast<uint32_t>(spec.act_dim)};
+  ctx.experiment = dds::ExperimentDescription{cfg.scenario(), ctx.shape.n_agents, ctx.shape.obs_dim,
+                                              ctx.shape.act_dim, cfg.algorithm()};
+  ctx.experiment_text = dds::describe_experiment(ctx.experiment);
+  ctx.identity = dds::RunIdentity{cfg.dds().run_id(), dds::experiment_fingerprint(ctx.experiment)};
+  ctx.episode_length = spec.episode_length;
+  ctx.metric_names = spec.metric_names;
+  ctx.batches_per_round =
+      make_algorithm(cfg, ctx.layout)->batches_per_round() * cfg.train().updates_per_round();
+  ctx.warmup = cfg.train().warmup_transitions() >= 0
+                   ? cfg.train().warmup_transitions()
+                   : static_cast<int64_t>(cfg.train().batch_size()) * spec.episode_length;
+  return ctx;
+}
+
+std::string generate_run_id(const config::ExperimentConfig& cfg) {
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::localtime(&now));
+  return cfg.algorithm() + "-" + stamp + "-" + std::to_string(::getpid());
+}
+
+void block_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
+                   float* rows) {
+  const int n = layout.n_agents, o = layout.obs_dim, a = layout.act_dim;
+  const int width = layout.row_width();
+  for (uint32_t i = 0; i < block.count; ++i) {
+    float* row = rows + static_cast<size_t>(i) * width;
+    std::copy_n(block.obs._buffer + static_cast<size_t>(i) * n * o, n * o,
+                row + layout.obs_offset());
+    std::copy_n(block.actions._buffer + static_cast<size_t>(i) * n * a, n * a,
+                row + layout.act_offset());
+    std::copy_n(block.rewards._buffer + static_cast<size_t>(i) * n, n,
+                row + layout.reward_offset());
+    std::copy_n(block.next_obs._buffer + static_cast<size_t>(i) * n * o, n * o,
+                row + layout.next_obs_offset());
+    row[layout.terminal_offset()] = block.terminal._buffer[i] != 0 ? 1.0f : 0.0f;
+  }
+}
+
+void rows_to_arrays(const float* rows, uint32_t count, const TransitionLayout& layout,
+                    uint32_t first, dds::TransitionArrays& arrays) {
+  const int n = layout.n_agents, o = layout.obs_dim, a = layout.act_dim;
+  const int width = layout.row_width();
+  for (uint32_t k = 0; k < count; ++k) {
+    const float* row = rows + static_cast<size_t>(k) * width;
+    const size_t i = first + k;
+    std::copy_n(row + layout.obs_offset(), n * o, arrays.obs.data() + i * n * o);
+    std::copy_n(row + layout.act_offset(), n * a, arrays.actions.data() + i * n * a);
+    std::copy_n(row + layout.reward_offset(), n, arrays.rewards.data() + i * n);
+    std::copy_n(row + layout.next_obs_offset(), n * o, arrays.next_obs.data() + i * n * o);
+    arrays.terminal[i] = row[layout.terminal_offset()] != 0.0f ? 1 : 0;
+  }
+}
+
+double monotonic_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status) {
+  using dds::DropReason;
+  status.dropped_foreign = drops.foreign();
+  status.dropped_malformed = drops.malformed();
+  status.dropped_foreign_run = drops.count_of(DropReason::kForeignRun);
+  status.dropped_fingerprint_mismatch = drops.count_of(DropReason::kFingerprintMismatch);
+  status.dropped_bad_size = drops.count_of(DropReason::kBadSize);
+  status.dropped_non_finite = drops.count_of(DropReason::kNonFinite);
+  status.dropped_bad_checksum = drops.count_of(DropReason::kBadChecksum);
+}
+
+StatusPublisher::StatusPublisher(const ServiceContext& ctx, const dds::Participant& participant,
+                                 std::string role, uint64_t instance_id)
+    : writer_(participant),
+      run_id_(ctx.identity.run_id),
+      experiment_text_(ctx.experiment_text),
+      role_(std::move(role)) {
+  msg_.run_id = const_cast<char*>(run_id_.c_str());
+  msg_.experiment = const_cast<char*>(experiment_text_.c_str());
+  msg_.role = const_cast<char*>(role_.c_str());
+  msg_.fingerprint = ctx.identity.fingerprint;
+  msg_.instance_id = instance_id;
+  msg_.process_id = ::getpid();
+}
+
+void StatusPublisher::publish() {
+  timespec now{};
+  clock_gettime(CLOCK_REALTIME, &now);
+  msg_.timestamp_ns = static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
+  // KEEP_LAST: never blocks for long; a timeout only means a slow reader, try next time.
+  writer_.write(msg_);
+  last_publish_s_ = monotonic_seconds();
+}
+
+bool StatusPublisher::publish_every(double period_s) {
+  if (monotonic_seconds() - last_publish_s_ < period_s) return false;
+  publish();
+  return true;
+}
+
+ReaderWaitSet::ReaderWaitSet(const dds::Participant& participant) {
+  waitset_ = dds::check_entity(dds_create_waitset(participant.handle()), "creating a waitset");
+}
+
+ReaderWaitSet::~ReaderWaitSet() {
+  for (const dds_entity_t c : conditions_) dds_delete(c);
+  dds_delete(waitset_);
+}
+
+void ReaderWaitSet::attach(const dds::ReaderBase& reader) {
+  const dds_entity_t condition = dds::check_entity(
+      dds_create_readcondition(reader.handle(), DDS_ANY_STATE), "creating a read condition");
+  conditions_.push_back(condition);
+  dds::check_return(dds_waitset_attach(waitset_, condition, condition),
+                    "attaching a read condition to a waitset");
+}
+
+bool ReaderWaitSet::wait(std::chrono::nanoseconds timeout) {
+  const dds_return_t n = dds::check_return(
+      dds_waitset_wait(waitset_, nullptr, 0, static_cast<dds_duration_t>(timeout.count())),
+      "waiting on readers");
+  return n > 0;
+}
+
+uint32_t total_matched_writers(const dds::ReaderBase& reader) {
+  dds_subscription_matched_status_t status{};
+  dds::check_return(dds_get_subscription_matched_status(reader.handle(), &status),
+                    "reading the subscription-matched status");
+  return status.total_count;
+}
+
+LagSummary summarize_lags(std::vector<uint64_t> lags) {
+  LagSummary s;
+  if (lags.empty()) return s;
+  std::sort(lags.begin(), lags.end());
+  s.p50 = lags[lags.size() / 2];
+  s.p90 = lags[std::min(lags.size() - 1, lags.size() * 9 / 10)];
+  s.max = lags.back();
+  return s;
+}
+
+}  // namespace cimarl

@@ -1,0 +1,98 @@
+// What every distributed role (replay, learner, rollout worker, launcher) derives from the
+// experiment configuration: who it is on the wire (run id, fingerprint), the transition
+// shapes, the update schedule; plus the pieces they share (row <-> wire conversion, the
+// Status heartbeat, waiting on several readers at once).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <dds/dds.h>
+
+#include "common/dds/endpoint.h"
+#include "common/dds/messages.h"
+#include "common/dds/validation.h"
+#include "common/proto/config.pb.h"
+#include "replay/transition.h"
+
+namespace cimarl {
+
+struct ServiceContext {
+  config::ExperimentConfig cfg;  // dds.run_id is set
+  dds::RunIdentity identity;
+  dds::ExperimentDescription experiment;
+  std::string experiment_text;  // describe_experiment(experiment), carried in Status
+  dds::TransitionShape shape;
+  TransitionLayout layout;
+  int episode_length = 0;
+  int batches_per_round = 0;  // the algorithm's, times train.updates_per_round
+  int64_t warmup = 0;         // transitions in replay before the first round
+  std::vector<std::string> metric_names;
+};
+
+// Throws std::invalid_argument when dds.run_id is empty or a service field is out of range.
+ServiceContext make_service_context(const config::ExperimentConfig& cfg);
+
+// A run id unique on this host and time ("<algo>-<yyyymmdd-hhmmss>-<pid>").
+std::string generate_run_id(const config::ExperimentConfig& cfg);
+
+// Wire block (validated) -> `count` rows of the replay layout.
+void block_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
+                   float* rows);
+// `count` rows -> arrays[first .. first+count) (arrays already sized for them).
+void rows_to_arrays(const float* rows, uint32_t count, const TransitionLayout& layout,
+                    uint32_t first, dds::TransitionArrays& arrays);
+
+// Seconds on the monotonic clock since an arbitrary origin.
+double monotonic_seconds();
+
+// Copies the counts of `drops` into the drop fields of a Status.
+void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status);
+
+// One role's Status heartbeat (topic cimarl/status, keyed by role and instance id).
+class StatusPublisher {
+ public:
+  StatusPublisher(const ServiceContext& ctx, const dds::Participant& participant, std::string role,
+                  uint64_t instance_id);
+  // The counters to send: fill them, then publish().
+  cimarl_msg_Status& message() { return msg_; }
+  void publish();
+  // publish() if `period_s` passed since the last one; true if it published.
+  bool publish_every(double period_s);
+
+ private:
+  dds::Writer<cimarl_msg_Status> writer_;
+  std::string run_id_, experiment_text_, role_;
+  cimarl_msg_Status msg_{};
+  double last_publish_s_ = -1e9;
+};
+
+// Waits on the read conditions of several readers at once (one waitset, no spinning).
+class ReaderWaitSet {
+ public:
+  explicit ReaderWaitSet(const dds::Participant& participant);
+  ~ReaderWaitSet();
+  ReaderWaitSet(const ReaderWaitSet&) = delete;
+  ReaderWaitSet& operator=(const ReaderWaitSet&) = delete;
+
+  void attach(const dds::ReaderBase& reader);
+  // True if some attached reader has data; false on timeout.
+  bool wait(std::chrono::nanoseconds timeout);
+
+ private:
+  dds_entity_t waitset_ = 0;
+  std::vector<dds_entity_t> conditions_;
+};
+
+// Total writers ever matched by `reader` (grows when a new peer process appears).
+uint32_t total_matched_writers(const dds::ReaderBase& reader);
+
+// Percentiles of a sample of non-negative integers (sorted copy; fine for ~1000 values).
+struct LagSummary {
+  uint64_t p50 = 0, p90 = 0, max = 0;
+};
+LagSummary summarize_lags(std::vector<uint64_t> lags);
+
+}  // namespace cimarl

@@ -1,0 +1,297 @@
+#include "replay/replay_service.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+#include "common/checksum.h"
+#include "common/files.h"
+
+namespace cimarl {
+namespace {
+
+constexpr uint64_t kReplaySampleStream = 0x5101;
+constexpr char kSnapshotMagic[8] = {'C', 'I', 'M', 'R', 'S', 'V', 'C', '1'};
+constexpr uint32_t kMaxRequestBatchSize = 1u << 16;
+constexpr uint32_t kMaxRequestBatches = 1024;
+constexpr int kServeWriteAttempts = 3;
+constexpr double kBudgetStatusMinPeriodS = 0.002;
+
+void put_u64(std::string& out, uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); }
+uint64_t get_u64(const std::string& in, size_t& at, const std::string& origin) {
+  if (at + 8 > in.size()) throw std::runtime_error(origin + ": replay service state truncated");
+  uint64_t v;
+  std::memcpy(&v, in.data() + at, 8);
+  at += 8;
+  return v;
+}
+
+}  // namespace
+
+ReplayService::ReplayService(const ServiceContext& ctx, const dds::Participant& participant,
+                             ReplayServiceOptions options)
+    : ctx_(ctx),
+      options_(std::move(options)),
+      transitions_reader_(participant),
+      requests_reader_(participant),
+      batches_writer_(participant),
+      status_(ctx, participant, "replay", options_.instance_id),
+      waitset_(participant),
+      buffer_(ctx.layout, ctx.cfg.train().replay_capacity()),
+      sample_rng_(Rng::derive(ctx.cfg.seed(), kReplaySampleStream)) {
+  waitset_.attach(transitions_reader_);
+  waitset_.attach(requests_reader_);
+  if (options_.restore && !options_.run_dir.empty()) restore_snapshot();
+  last_snapshot_s_ = monotonic_seconds();
+}
+
+ReplayService::~ReplayService() = default;
+
+std::string ReplayService::snapshot_path() const {
+  return options_.run_dir + "/replay_service.snapshot";
+}
+
+void ReplayService::restore_snapshot() {
+  const std::string path = snapshot_path();
+  if (!std::filesystem::exists(path)) return;
+  try {
+    const std::string bytes = read_file(path);
+    if (bytes.size() < 12 || std::memcmp(bytes.data(), kSnapshotMagic, 8) != 0) {
+      throw std::runtime_error(path + ": not a replay service snapshot");
+    }
+    uint32_t state_len;
+    std::memcpy(&state_len, bytes.data() + 8, 4);
+    if (12 + static_cast<size_t>(state_len) + 4 > bytes.size()) {
+      throw std::runtime_error(path + ": replay service snapshot truncated");
+    }
+    const std::string state = bytes.substr(12, state_len);
+    uint32_t crc;
+    std::memcpy(&crc, bytes.data() + 12 + state_len, 4);
+    if (crc != crc32c(state.data(), state.size())) {
+      throw std::runtime_error(path + ": replay service state corrupted (checksum mismatch)");
+    }
+    size_t at = 0;
+    const uint64_t gaps = get_u64(state, at, path), repeats = get_u64(state, at, path),
+                   restarts = get_u64(state, at, path), workers = get_u64(state, at, path);
+    std::unordered_map<uint32_t, uint64_t> next_expected;
+    for (uint64_t i = 0; i < workers; ++i) {
+      const uint64_t id = get_u64(state, at, path);
+      next_expected[static_cast<uint32_t>(id)] = get_u64(state, at, path);
+    }
+    ReplayBuffer restored(ctx_.layout, ctx_.cfg.train().replay_capacity());
+    restored.restore(bytes.substr(12 + state_len + 4), path);  // verifies its own checksum
+    buffer_ = std::move(restored);
+    sequences_.restore(std::move(next_expected), gaps, repeats, restarts);
+    transitions_restored_ = static_cast<uint64_t>(buffer_.total_added());
+    // Rounds the old process allowed are not granted again: the learner has had them.
+    batches_credit_offset_ = batches_allowed();
+    spdlog::info("replay: restored {} transitions ({} held) from {}", buffer_.total_added(),
+                 buffer_.size(), path);
+  } catch (const std::exception& e) {
+    spdlog::warn("replay: snapshot refused, starting empty: {}", e.what());
+  }
+}
+
+void ReplayService::snapshot() {
+  if (options_.run_dir.empty()) return;
+  std::string state;
+  put_u64(state, sequences_.gaps());
+  put_u64(state, sequences_.repeats());
+  put_u64(state, sequences_.restarts());
+  put_u64(state, sequences_.next_expected().size());
+  for (const auto& [id, next] : sequences_.next_expected()) {
+    put_u64(state, id);
+    put_u64(state, next);
+  }
+  std::string out(kSnapshotMagic, 8);
+  const uint32_t len = static_cast<uint32_t>(state.size());
+  out.append(reinterpret_cast<const char*>(&len), 4);
+  out += state;
+  const uint32_t crc = crc32c(state.data(), state.size());
+  out.append(reinterpret_cast<const char*>(&crc), 4);
+  out += buffer_.serialize();
+  make_dirs(options_.run_dir);
+  write_file_atomic(snapshot_path(), out);
+  ++snapshots_;
+  last_snapshot_s_ = monotonic_seconds();
+}
+
+uint64_t ReplayService::batches_allowed() const {
+  const int64_t stored = buffer_.total_added();
+  const int64_t w = ctx_.warmup;
+  const float spi = ctx_.cfg.replay().samples_per_insert();
+  if (spi > 0) {
+    if (stored < w) return 0;
+    return static_cast<uint64_t>(
+        std::floor(static_cast<double>(spi) * (stored - w) / ctx_.cfg.train().batch_size()));
+  }
+  // The single-process schedule: a round at every multiple k of steps_per_update at which
+  // replay already holds the warm-up.
+  const int64_t spu = ctx_.cfg.train().steps_per_update();
+  const int64_t k_min = std::max<int64_t>(1, (w + spu - 1) / spu);
+  const int64_t k_max = stored / spu;
+  if (k_max < k_min) return 0;
+  return static_cast<uint64_t>(k_max - k_min + 1) * ctx_.batches_per_round;
+}
+
+uint64_t ReplayService::compute_insert_budget() const {
+  const int max_rounds = ctx_.cfg.replay().max_unserved_rounds();
+  if (max_rounds == 0) return std::numeric_limits<uint32_t>::max();
+  const int64_t stored = buffer_.total_added();
+  const uint64_t limit_batches = batches_served_ + batches_credit_offset_ +
+                                 static_cast<uint64_t>(max_rounds) * ctx_.batches_per_round;
+  const float spi = ctx_.cfg.replay().samples_per_insert();
+  int64_t max_stored;
+  if (spi > 0) {
+    max_stored = static_cast<int64_t>(std::floor(
+                     ctx_.warmup + (limit_batches + 1.0) * ctx_.cfg.train().batch_size() / spi)) -
+                 1;
+  } else {
+    const int64_t spu = ctx_.cfg.train().steps_per_update();
+    const int64_t k_min = std::max<int64_t>(1, (ctx_.warmup + spu - 1) / spu);
+    const int64_t rounds = static_cast<int64_t>(limit_batches / ctx_.batches_per_round);
+    max_stored = (rounds + k_min) * spu - 1;
+  }
+  return max_stored > stored ? static_cast<uint64_t>(max_stored - stored) : 0;
+}
+
+void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
+  const dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.shape);
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(reason, "topic cimarl/transitions, worker " + std::to_string(msg.worker_id));
+    return;
+  }
+  sequences_.observe(msg.worker_id, msg.sequence_number);
+  const size_t need = static_cast<size_t>(msg.transitions.count) * ctx_.layout.row_width();
+  if (rows_.size() < need) rows_.resize(need);
+  block_to_rows(msg.transitions, ctx_.layout, rows_.data());
+  buffer_.add(rows_.data(), msg.transitions.count);
+}
+
+void ReplayService::on_request(const cimarl_msg_SampleRequest& msg) {
+  dds::DropReason reason = dds::validate(msg, ctx_.identity);
+  if (reason == dds::DropReason::kNone &&
+      (msg.batch_size > kMaxRequestBatchSize || msg.n_batches > kMaxRequestBatches)) {
+    reason = dds::DropReason::kBadSize;
+  }
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(reason, "topic cimarl/sample_requests, learner " + std::to_string(msg.learner_id));
+    return;
+  }
+  ++requests_;
+  pending_.push_back({msg.request_id, msg.learner_id, msg.batch_size, msg.n_batches});
+}
+
+void ReplayService::serve() {
+  bool served_any = false;
+  while (!pending_.empty() && buffer_.size() > 0 &&
+         batches_allowed() > batches_served_ + batches_credit_offset_) {
+    PendingRequest& req = pending_.front();
+    const size_t width = ctx_.layout.row_width();
+    if (batch_rows_.size() < req.batch_size * width) batch_rows_.resize(req.batch_size * width);
+    if (indices_.size() < req.batch_size) indices_.resize(req.batch_size);
+    buffer_.sample_indices(sample_rng_, static_cast<int>(req.batch_size), indices_.data());
+    buffer_.gather(indices_.data(), static_cast<int>(req.batch_size), batch_rows_.data());
+    batch_arrays_.resize(ctx_.shape, req.batch_size);
+    rows_to_arrays(batch_rows_.data(), req.batch_size, ctx_.layout, 0, batch_arrays_);
+    cimarl_msg_SampleBatch msg{};
+    msg.run_id = const_cast<char*>(ctx_.identity.run_id.c_str());
+    msg.fingerprint = ctx_.identity.fingerprint;
+    msg.request_id = req.request_id;
+    msg.learner_id = req.learner_id;
+    msg.batch_index = req.next_batch;
+    msg.replay_size = static_cast<uint64_t>(buffer_.size());
+    msg.transitions = dds::borrow_block(batch_arrays_);
+    if (!batches_writer_.write_retrying(msg, kServeWriteAttempts)) {
+      // The learner that asked is gone (or stuck): its request is abandoned.
+      ++dropped_requests_;
+      spdlog::warn(
+          "replay: sample batch for request {} of learner {} not accepted within {} s; "
+          "request dropped",
+          req.request_id, req.learner_id, kServeWriteAttempts);
+      pending_.pop_front();
+      continue;
+    }
+    ++batches_served_;
+    samples_served_ += req.batch_size;
+    served_any = true;
+    if (++req.next_batch == req.n_batches) pending_.pop_front();
+  }
+  // Workers waiting for insert budget learn of it at once, not at the next heartbeat.
+  if (served_any && monotonic_seconds() - last_budget_status_s_ > kBudgetStatusMinPeriodS) {
+    publish_status();
+    last_budget_status_s_ = monotonic_seconds();
+  }
+}
+
+size_t ReplayService::poll(std::chrono::nanoseconds wait) {
+  waitset_.wait(wait);
+  size_t handled = 0;
+  for (;;) {
+    const size_t n = transitions_reader_.take([this](const cimarl_msg_TransitionBatch& m) {
+      on_transitions(m);
+    }) + requests_reader_.take([this](const cimarl_msg_SampleRequest& m) { on_request(m); });
+    handled += n;
+    serve();
+    if (n == 0) break;
+  }
+  return handled;
+}
+
+void ReplayService::publish_status() {
+  cimarl_msg_Status& s = status_.message();
+  s.transitions_stored = static_cast<uint64_t>(buffer_.total_added());
+  s.transition_gaps = sequences_.gaps();
+  s.samples_served = samples_served_;
+  s.replay_size = static_cast<uint64_t>(buffer_.size());
+  s.insert_budget = compute_insert_budget();
+  uint64_t pending_batches = 0;
+  for (const auto& r : pending_) pending_batches += r.n_batches - r.next_batch;
+  s.queue_depth = pending_batches;
+  s.write_timeouts = batches_writer_.timeouts();
+  fill_drops(drops_, s);
+  status_.publish();
+  last_status_s_ = monotonic_seconds();
+}
+
+void ReplayService::run(const std::atomic<bool>& stop) {
+  const double status_period = ctx_.cfg.dds().status_period_ms() / 1000.0;
+  const int snapshot_period = ctx_.cfg.replay().snapshot_period_s();
+  publish_status();
+  while (!stop.load()) {
+    poll(std::chrono::milliseconds(20));
+    if (monotonic_seconds() - last_status_s_ >= status_period) publish_status();
+    if (snapshot_period > 0 && monotonic_seconds() - last_snapshot_s_ >= snapshot_period) {
+      snapshot();
+    }
+  }
+  // What arrived before the stop is stored too (workers are stopped first).
+  poll(std::chrono::milliseconds(0));
+  snapshot();
+  publish_status();
+  spdlog::info("replay: stopped with {} transitions stored, {} gaps, {} batches served",
+               buffer_.total_added(), sequences_.gaps(), batches_served_);
+}
+
+ReplayCounters ReplayService::counters() const {
+  ReplayCounters c;
+  c.transitions_stored = static_cast<uint64_t>(buffer_.total_added());
+  c.transitions_restored = transitions_restored_;
+  c.transition_gaps = sequences_.gaps();
+  c.repeats = sequences_.repeats();
+  c.worker_restarts = sequences_.restarts();
+  c.batches_served = batches_served_;
+  c.samples_served = samples_served_;
+  c.requests = requests_;
+  c.size = static_cast<uint64_t>(buffer_.size());
+  c.insert_budget = compute_insert_budget();
+  c.snapshots = snapshots_;
+  return c;
+}
+
+}  // namespace cimarl

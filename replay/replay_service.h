@@ -1,0 +1,99 @@
+// The replay service: stores the transitions workers publish, answers the learner's sample
+// requests under a samples-per-insert rate limit, snapshots itself to disk and restores on
+// start. Runs in its own process (`cimarl replay`) or beside the other roles in one (tests).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/dds/endpoint.h"
+#include "common/dds/validation.h"
+#include "common/random.h"
+#include "learner/service_context.h"
+#include "replay/replay_buffer.h"
+
+namespace cimarl {
+
+struct ReplayServiceOptions {
+  std::string run_dir;  // snapshot at <run_dir>/replay_service.snapshot; empty: none
+  bool restore = true;  // restore the snapshot on start when there is one
+  uint64_t instance_id = 0;
+};
+
+struct ReplayCounters {
+  uint64_t transitions_stored = 0;    // ever added (restored snapshot included)
+  uint64_t transitions_restored = 0;  // what the snapshot held at start
+  uint64_t transition_gaps = 0;       // batches missing in the workers' sequences
+  uint64_t repeats = 0, worker_restarts = 0;
+  uint64_t batches_served = 0;
+  uint64_t samples_served = 0;  // transitions in served batches
+  uint64_t requests = 0;
+  uint64_t size = 0;
+  uint64_t insert_budget = 0;
+  uint64_t snapshots = 0;
+};
+
+class ReplayService {
+ public:
+  ReplayService(const ServiceContext& ctx, const dds::Participant& participant,
+                ReplayServiceOptions options);
+  ~ReplayService();
+
+  // Polls until `stop`; snapshots every replay.snapshot_period_s and once at the end.
+  void run(const std::atomic<bool>& stop);
+  // Waits up to `wait` for a message, then takes all transitions and requests and serves
+  // what the rate limiter allows. Returns the messages handled.
+  size_t poll(std::chrono::nanoseconds wait);
+  void snapshot();
+  void publish_status();
+
+  ReplayCounters counters() const;
+  const dds::DropCounter& drops() const { return drops_; }
+  std::string snapshot_path() const;
+
+ private:
+  struct PendingRequest {
+    uint64_t request_id;
+    uint32_t learner_id;
+    uint32_t batch_size;
+    uint32_t n_batches;
+    uint32_t next_batch = 0;
+  };
+  void restore_snapshot();
+  void on_transitions(const cimarl_msg_TransitionBatch& msg);
+  void on_request(const cimarl_msg_SampleRequest& msg);
+  void serve();
+  uint64_t batches_allowed() const;  // by the rate limiter, for what is stored now
+  uint64_t compute_insert_budget() const;
+
+  ServiceContext ctx_;
+  ReplayServiceOptions options_;
+  dds::Reader<cimarl_msg_TransitionBatch> transitions_reader_;
+  dds::Reader<cimarl_msg_SampleRequest> requests_reader_;
+  dds::Writer<cimarl_msg_SampleBatch> batches_writer_;
+  StatusPublisher status_;
+  ReaderWaitSet waitset_;
+  ReplayBuffer buffer_;
+  Rng sample_rng_;
+  dds::DropCounter drops_{"replay"};
+  dds::SequenceTracker sequences_;
+  std::deque<PendingRequest> pending_;
+  std::vector<float> rows_;        // staging for one received batch
+  std::vector<float> batch_rows_;  // one served batch, as rows
+  std::vector<int64_t> indices_;
+  dds::TransitionArrays batch_arrays_;
+  uint64_t transitions_restored_ = 0;
+  uint64_t batches_served_ = 0, samples_served_ = 0, requests_ = 0, snapshots_ = 0;
+  uint64_t batches_credit_offset_ = 0;  // batches the limiter allowed before a restore
+  uint64_t dropped_requests_ = 0;
+  double last_snapshot_s_ = 0;
+  double last_budget_status_s_ = 0;
+  double last_status_s_ = 0;
+};
+
+}  // namespace cimarl

@@ -1,0 +1,19 @@
+# System tests of the distributed roles (issue 4): in-process, rogue participant,
+# multi-process `cimarl launch` with faults, and two network namespaces (netns_test.sh).
+cimarl_test(system_test SOURCES inprocess_test.cc rogue_test.cc launch_test.cc
+            LIBS cimarl_replay_service cimarl_learner_service cimarl_rollout_service cimarl_trainer
+                 nlohmann_json::nlohmann_json)
+add_dependencies(system_test cimarl)
+
+# Needs root and `ip netns`; exits 77 (skipped) otherwise.
+add_test(NAME system.netns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.sh $<TARGET_FILE:cimarl>
+         ${PROJECT_SOURCE_DIR}/configs/maddpg_simple_spread.pbtxt)
+set_tests_properties(system.netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# Benchmarks of the distributed roles (bench/distributed_bench.sh runs them); defined here,
+# not in bench/CMakeLists.txt, so the system owns its benchmarks.
+if(CIMARL_BUILD_BENCH)
+  add_executable(distributed_weights_bench ${PROJECT_SOURCE_DIR}/bench/distributed_weights_bench.cc)
+  target_link_libraries(distributed_weights_bench PRIVATE cimarl_service_context cimarl_warnings)
+  set_target_properties(distributed_weights_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endif()

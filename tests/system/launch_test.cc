@@ -1,0 +1,224 @@
+// `cimarl launch` with 2 workers over loopback, and the faults it must survive: SIGKILL of a
+// worker (restarted, training goes on), of replay (the learner waits, replay restarts from
+// its snapshot), of the learner (resumes from its checkpoint with the same update count and
+// weight version). Assertions are on the counters launch writes to status.jsonl.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/files.h"
+#include "learner/checkpoint.h"
+#include "learner/service_context.h"
+#include "replay/replay_buffer.h"
+#include "tests/system/system_test_util.h"
+
+namespace cimarl {
+namespace {
+
+using nlohmann::json;
+using std::chrono::seconds;
+using system_testing::last_json_line;
+using system_testing::read_json_file;
+using system_testing::temp_dir;
+using system_testing::test_domain;
+using system_testing::wait_until;
+
+// The transitions a replay_service.snapshot holds (the ReplayBuffer after its own header).
+int64_t snapshot_total_added(const std::string& path, const ServiceContext& ctx) {
+  const std::string bytes = read_file(path);
+  uint32_t state_len = 0;
+  std::memcpy(&state_len, bytes.data() + 8, 4);
+  ReplayBuffer buffer(ctx.layout, ctx.cfg.train().replay_capacity());
+  buffer.restore(bytes.substr(12 + state_len + 4), path);
+  return buffer.total_added();
+}
+
+class LaunchProcess {
+ public:
+  LaunchProcess(const std::vector<std::string>& args, const std::string& stdout_path) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      const int fd = open(stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      std::vector<char*> argv;
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~LaunchProcess() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);  // its children die with it (PR_SET_PDEATHSIG)
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  // Exit status, or -1 if it did not exit within `timeout`.
+  int wait_exit(std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return -1;
+  }
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+  bool exited_ = false;
+};
+
+TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
+  const std::string run = temp_dir("launch");
+  const std::string status_path = run + "/status.jsonl";
+  const std::vector<std::string> sets = {
+      "train.batch_size=128",       "train.warmup_transitions=500",
+      "replay.snapshot_period_s=1", "dds.checkpoint_period_s=1",
+      "dds.status_period_ms=100",   "train.checkpoint_every_episodes=100000"};
+  std::vector<std::string> args = {
+      CIMARL_BINARY,
+      "launch",
+      std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt",
+      "--workers",
+      "2",
+      "--out",
+      run,
+      "--episodes",
+      "10000000",
+      "--domain",
+      std::to_string(test_domain(2)),
+      "--eval-episodes",
+      "50",
+      "--grace",
+      "5",
+      "--max-participants",
+      "8",
+      "--no-progress"};
+  for (const auto& s : sets) {
+    args.push_back("--set");
+    args.push_back(s);
+  }
+  LaunchProcess launch(args, run + "/launch.out");
+  auto status = [&] { return last_json_line(status_path); };
+  auto counter = [&](const char* key) -> int64_t {
+    const json s = status();
+    return s.is_null() ? -1 : s[key].get<int64_t>();
+  };
+
+  // Training starts.
+  ASSERT_TRUE(wait_until([&] { return counter("updates") > 20; }, seconds(40)))
+      << "no updates; last status " << status();
+  EXPECT_EQ(counter("transition_gaps"), 0);
+
+  // 1. A worker dies: launch restarts it fresh, env steps keep rising.
+  {
+    const json children = read_json_file(run + "/children.json");
+    const pid_t worker = children["workers"][0].get<pid_t>();
+    const int64_t steps = counter("env_steps");
+    ASSERT_EQ(kill(worker, SIGKILL), 0);
+    EXPECT_TRUE(wait_until([&] { return counter("worker_restarts") == 1; }, seconds(10)))
+        << status();
+    EXPECT_TRUE(wait_until([&] { return counter("env_steps") > steps + 3000; }, seconds(30)))
+        << status();
+    EXPECT_EQ(counter("worker_restarts"), 1);
+  }
+
+  // 2. Replay dies: the learner waits (does not crash), replay restarts from its snapshot.
+  {
+    config::ExperimentConfig cfg;
+    cfg.set_algorithm("maddpg");
+    cfg.set_scenario("simple_spread");
+    cfg.mutable_dds()->set_run_id("probe");
+    const ServiceContext ctx = make_service_context(cfg);
+    const json children = read_json_file(run + "/children.json");
+    const pid_t replay = children["replay"].get<pid_t>();
+    const pid_t learner = children["learner"].get<pid_t>();
+    ASSERT_EQ(kill(replay, SIGKILL), 0);
+    // Nothing writes the snapshot now: it is what the restart will restore.
+    const int64_t in_snapshot = snapshot_total_added(run + "/replay_service.snapshot", ctx);
+    EXPECT_GT(in_snapshot, 0);
+    EXPECT_TRUE(wait_until([&] { return counter("replay_restarts") == 1; }, seconds(10)))
+        << status();
+    const int64_t updates = counter("updates");
+    // The restarted replay counts from the snapshot and serves again: updates go on.
+    EXPECT_TRUE(wait_until(
+        [&] {
+          const json s = status();
+          return !s.is_null() && s["pids"]["replay"].get<pid_t>() != replay &&
+                 s["transitions_stored"].get<int64_t>() > in_snapshot &&
+                 s["updates"].get<int64_t>() > updates + 10;
+        },
+        seconds(60)))
+        << status();
+    std::ifstream lines(status_path);
+    std::string line;
+    const pid_t new_replay = read_json_file(run + "/children.json")["replay"].get<pid_t>();
+    while (std::getline(lines, line)) {
+      const json s = json::parse(line);
+      if (s["pids"]["replay"].get<pid_t>() == new_replay &&
+          s["transitions_stored"].get<int64_t>() > 0) {
+        EXPECT_GE(s["transitions_stored"].get<int64_t>(), in_snapshot) << line;
+      }
+    }
+    EXPECT_EQ(read_json_file(run + "/children.json")["learner"].get<pid_t>(), learner);
+    EXPECT_EQ(counter("learner_restarts"), 0);
+  }
+
+  // 3. The learner dies: the restart resumes from the latest checkpoint exactly.
+  {
+    const pid_t learner = read_json_file(run + "/children.json")["learner"].get<pid_t>();
+    ASSERT_EQ(kill(learner, SIGKILL), 0);
+    std::string used;
+    const proto::Checkpoint ckpt = read_latest_checkpoint(run, &used);
+    EXPECT_TRUE(wait_until([&] { return counter("learner_restarts") == 1; }, seconds(10)))
+        << status();
+    json resume;
+    EXPECT_TRUE(wait_until(
+        [&] {
+          resume = read_json_file(run + "/learner_resume.json");
+          return !resume.is_null();
+        },
+        seconds(20)));
+    ASSERT_FALSE(resume.is_null());
+    EXPECT_EQ(resume["checkpoint"].get<std::string>(), used);
+    EXPECT_EQ(resume["updates"].get<int64_t>(), ckpt.learner().updates());
+    EXPECT_EQ(resume["policy_version"].get<uint64_t>(), ckpt.learner().policy_version());
+    EXPECT_TRUE(
+        wait_until([&] { return counter("updates") > ckpt.learner().updates() + 10; }, seconds(60)))
+        << status();
+  }
+
+  // A clean stop: SIGTERM, every child ends, the final evaluation is the last line.
+  ASSERT_EQ(kill(launch.pid(), SIGTERM), 0);
+  EXPECT_EQ(launch.wait_exit(seconds(60)), 130);
+  std::ifstream out(run + "/launch.out");
+  std::string line, last;
+  while (std::getline(out, line)) {
+    if (!line.empty()) last = line;
+  }
+  const json eval = json::parse(last, nullptr, false);
+  ASSERT_FALSE(eval.is_discarded()) << last;
+  EXPECT_EQ(eval["episodes"].get<int>(), 50);
+  EXPECT_TRUE(eval.contains("coverage_mean"));
+  const json children = read_json_file(run + "/children.json");
+  EXPECT_EQ(children["replay"].get<int>(), -1);
+  EXPECT_EQ(children["learner"].get<int>(), -1);
+  std::filesystem::remove_all(run);
+}
+
+}  // namespace
+}  // namespace cimarl

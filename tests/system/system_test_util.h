@@ -1,0 +1,68 @@
+// Shared by the system tests: a domain id per test (40..139, away from tests/dds' 150..200
+// and the benchmarks' 201..212), run ids, polling with deadlines, status.jsonl.
+#pragma once
+
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+namespace cimarl::system_testing {
+
+// Test `index` (0..4) gets 20 domains; the pid picks one so parallel ctest runs differ.
+inline int test_domain(int index) { return 40 + 20 * index + static_cast<int>(::getpid() % 20); }
+
+inline std::string test_run_id(const std::string& name) {
+  return "system-" + name + "-" + std::to_string(::getpid());
+}
+
+inline std::string temp_dir(const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() /
+                 ("cimarl_system_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d.string();
+}
+
+// Polls `done` every 20 ms until it holds or `timeout` passes; returns whether it held.
+inline bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return done();
+}
+
+// The last complete line of a JSON-lines file, or null.
+inline nlohmann::json last_json_line(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '}') last = line;
+  }
+  if (last.empty()) return nullptr;
+  try {
+    return nlohmann::json::parse(last);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+}
+
+inline nlohmann::json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+}
+
+}  // namespace cimarl::system_testing
