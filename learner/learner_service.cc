@@ -57,23 +57,12 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
     if (!std::filesystem::exists(options_.run_dir + "/config.pbtxt")) {
       write_file_atomic(options_.run_dir + "/config.pbtxt", to_text(ctx_.cfg));
     }
-    const std::string path = options_.run_dir + "/metrics.csv";
-    const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
-    csv_ = std::fopen(path.c_str(), "a");
-    if (csv_ == nullptr) throw std::runtime_error(path + ": cannot open for appending");
-    if (fresh) {
-      std::fprintf(csv_, "episode,env_steps,updates,wall_s,return,coverage,distance");
-      for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%s", m.name.c_str());
-      std::fprintf(csv_, "\n");
-      std::fflush(csv_);
-    }
+    csv_ = std::make_unique<MetricsCsv>(options_.run_dir + "/metrics.csv", algorithm_->metrics());
   }
   start_s_ = last_checkpoint_s_ = last_batch_s_ = monotonic_seconds();
 }
 
-LearnerService::~LearnerService() {
-  if (csv_ != nullptr) std::fclose(csv_);
-}
+LearnerService::~LearnerService() = default;
 
 void LearnerService::resume_from_checkpoint() {
   if (list_checkpoints(options_.run_dir).empty()) return;
@@ -268,13 +257,9 @@ void LearnerService::log_metrics() {
     ++n;
   }
   if (n > 0) ret /= n, cov /= n, dist /= n;
-  std::fprintf(csv_, "%lld,%lld,%lld,%.3f,%.6g,%.6g,%.6g", static_cast<long long>(episodes),
-               static_cast<long long>(total_env_steps()),
-               static_cast<long long>(algorithm_->updates()), monotonic_seconds() - start_s_, ret,
-               cov, dist);
-  for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%.6g", m.value);
-  std::fprintf(csv_, "\n");
-  std::fflush(csv_);
+  csv_->write({episodes, total_env_steps(), algorithm_->updates(), monotonic_seconds() - start_s_,
+               ret, cov, dist},
+              algorithm_->metrics());
   while (next_log_ <= episodes) next_log_ += ctx_.cfg.train().log_every_episodes();
 }
 

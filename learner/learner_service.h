@@ -17,6 +17,7 @@
 #include "common/dds/endpoint.h"
 #include "common/dds/validation.h"
 #include "learner/algorithm.h"
+#include "learner/metrics_csv.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "learner/service_context.h"
 
@@ -110,7 +111,7 @@ class LearnerService {
   double first_round_s_ = -1, wait_s_ = 0;
   double start_s_ = 0, last_checkpoint_s_ = 0, last_status_s_ = 0;
   int64_t next_log_ = 0, next_checkpoint_ = 0;
-  std::FILE* csv_ = nullptr;
+  std::unique_ptr<MetricsCsv> csv_;
 };
 
 }  // namespace cimarl

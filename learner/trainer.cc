@@ -106,9 +106,7 @@ void Trainer::init(const config::ExperimentConfig& cfg) {
   next_checkpoint_ = cfg.train().checkpoint_every_episodes();
 }
 
-Trainer::~Trainer() {
-  if (csv_ != nullptr) std::fclose(csv_);
-}
+Trainer::~Trainer() = default;
 
 void Trainer::maybe_update() {
   while (steps_since_update_ >= cfg_.train().steps_per_update()) {
@@ -153,15 +151,7 @@ void Trainer::run(int64_t total_episodes) {
   progress_steps_ = env_steps_;
   progress_updates_ = algorithm_->updates();
   if (opt_.write_files && csv_ == nullptr) {
-    const std::string path = opt_.run_dir + "/metrics.csv";
-    const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
-    csv_ = std::fopen(path.c_str(), "a");
-    if (csv_ == nullptr) throw std::runtime_error(path + ": cannot open for appending");
-    if (fresh) {
-      std::fprintf(csv_, "episode,env_steps,updates,wall_s,return,coverage,distance");
-      for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%s", m.name.c_str());
-      std::fprintf(csv_, "\n");
-    }
+    csv_ = std::make_unique<MetricsCsv>(opt_.run_dir + "/metrics.csv", algorithm_->metrics());
   }
   while (episodes_ < total_episodes) {
     step_once();
@@ -188,13 +178,9 @@ void Trainer::run(int64_t total_episodes) {
 void Trainer::log_metrics(bool /*force*/) {
   if (csv_ == nullptr || logged_episodes_ == 0) return;
   const double n = static_cast<double>(logged_episodes_);
-  std::fprintf(csv_, "%lld,%lld,%lld,%.3f,%.6g,%.6g,%.6g", static_cast<long long>(episodes_),
-               static_cast<long long>(env_steps_), static_cast<long long>(algorithm_->updates()),
-               wall_offset_s_ + seconds_since(start_), sum_return_ / n, sum_coverage_ / n,
-               sum_distance_ / n);
-  for (const auto& m : algorithm_->metrics()) std::fprintf(csv_, ",%.6g", m.value);
-  std::fprintf(csv_, "\n");
-  std::fflush(csv_);
+  csv_->write({episodes_, env_steps_, algorithm_->updates(), seconds_since(start_),
+               sum_return_ / n, sum_coverage_ / n, sum_distance_ / n},
+              algorithm_->metrics());
   sum_return_ = sum_coverage_ = sum_distance_ = 0;
   logged_episodes_ = 0;
 }

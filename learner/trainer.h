@@ -13,6 +13,7 @@
 #include "actor/rollout.h"
 #include "common/proto/config.pb.h"
 #include "learner/algorithm.h"
+#include "learner/metrics_csv.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "replay/replay_buffer.h"
 
@@ -76,10 +77,9 @@ class Trainer {
   int64_t logged_episodes_ = 0;
   double recent_return_ = 0, recent_coverage_ = 0;
   int coverage_index_ = -1, distance_index_ = -1;
-  std::FILE* csv_ = nullptr;
+  std::unique_ptr<MetricsCsv> csv_;
   std::chrono::steady_clock::time_point start_, last_progress_;
   int64_t progress_steps_ = 0, progress_updates_ = 0;
-  double wall_offset_s_ = 0;
 };
 
 }  // namespace cimarl
