@@ -64,6 +64,9 @@ void Curiosity::observe(const float* const* batches) {
   const int w = layout_.row_width();
   std::vector<float> column;
   for (auto& model : models_) {
+    if (cfg_.normalizer_samples() > 0 && model.input_stats.count() >= cfg_.normalizer_samples()) {
+      continue;
+    }
     column.resize(static_cast<size_t>(model.input_dim) * batch_);
     for (int k = 0; k < num_slots(); ++k) {
       for (int b = 0; b < batch_; ++b) {

@@ -106,5 +106,34 @@ TEST(Curiosity, AssignmentModesShareTheGlobalRewardAsSpecified) {
   }
 }
 
+TEST(Curiosity, InputNormaliserFreezesAfterTheConfiguredSampleCount) {
+  config::CuriosityConfig cfg;
+  cfg.set_normalizer_samples(100);  // two rounds of 2 batches x 32 samples reach it
+  const TransitionLayout layout{2, 3, 5};
+  Rng init(6), data(7);
+  Curiosity cur(cfg, layout, 32, init);
+  auto run_round = [&](float shift) {
+    auto b0 = random_batch(layout, 32, data, shift), b1 = random_batch(layout, 32, data, shift);
+    const float* batches[2] = {b0.data(), b1.data()};
+    cur.observe(batches);
+    cur.compute_errors(0, batches[0]);
+    cur.compute_errors(1, batches[1]);
+    cur.assign();
+  };
+  run_round(0.0f);
+  run_round(0.0f);
+  proto::LearnerState before;
+  cur.save(&before);
+  run_round(50.0f);  // data far away: a live normaliser would move its mean towards 50
+  proto::LearnerState after;
+  cur.save(&after);
+  ASSERT_EQ(before.stats_size(), after.stats_size());
+  for (int i = 0; i < before.stats_size(); ++i) {
+    if (before.stats(i).name().find("/input") == std::string::npos) continue;
+    EXPECT_EQ(before.stats(i).mean(0), after.stats(i).mean(0)) << before.stats(i).name();
+    EXPECT_LT(std::abs(after.stats(i).mean(0)), 1.0) << before.stats(i).name();
+  }
+}
+
 }  // namespace
 }  // namespace cimarl
