@@ -30,7 +30,10 @@ void BM_UpdateRound(benchmark::State& state, const char* algorithm) {
   state.SetLabel("items = update rounds of 3 agents, batch 1024");
 }
 BENCHMARK_CAPTURE(BM_UpdateRound, maddpg, "maddpg")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_UpdateRound, cimaddpg, "cimaddpg")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_UpdateRound, cimaddpg, "cimaddpg")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond);
 
 // The rollout's per-step cost of acting: 3 actors, `range(0)` environments, Gumbel sampling.
 void BM_ActorInference(benchmark::State& state) {

@@ -58,7 +58,8 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
   std::unique_ptr<Trainer> trainer;
   config::ExperimentConfig cfg;
   if (!a.resume.empty()) {
-    if (!a.config.empty()) throw std::invalid_argument("give either CONFIG or --resume DIR, not both");
+    if (!a.config.empty())
+      throw std::invalid_argument("give either CONFIG or --resume DIR, not both");
     std::string used;
     const proto::Checkpoint ckpt = read_latest_checkpoint(a.resume, &used);
     cfg = config_of(ckpt, used);
@@ -100,15 +101,16 @@ void run_eval(const EvalArgs& a, CommandContext& ctx) {
   const sim::EnvSpec spec = sim::make_env(probe_opt)->spec();
   auto algorithm = make_algorithm(cfg, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
   algorithm->load(ckpt.learner());
-  const EvalResult r = evaluate(cfg, algorithm->policy().block(), a.episodes,
-                                static_cast<uint64_t>(a.seed));
+  const EvalResult r =
+      evaluate(cfg, algorithm->policy().block(), a.episodes, static_cast<uint64_t>(a.seed));
   std::printf("checkpoint %s (%s on %s, %lld training episodes)\n", used.c_str(),
               cfg.algorithm().c_str(), cfg.scenario().c_str(),
               static_cast<long long>(ckpt.episodes()));
-  std::printf("eval over %d episodes (seed %lld, no exploration): coverage %.3f +- %.3f, "
-              "distance %.3f +- %.3f, return %.3f\n",
-              r.episodes, static_cast<long long>(a.seed), r.coverage_mean, r.coverage_std,
-              r.distance_mean, r.distance_std, r.return_mean);
+  std::printf(
+      "eval over %d episodes (seed %lld, no exploration): coverage %.3f +- %.3f, "
+      "distance %.3f +- %.3f, return %.3f\n",
+      r.episodes, static_cast<long long>(a.seed), r.coverage_mean, r.coverage_std, r.distance_mean,
+      r.distance_std, r.return_mean);
   if (a.json) std::printf("%s\n", to_json(r).c_str());
   ctx.exit_code = 0;
 }
@@ -120,16 +122,19 @@ void register_train_commands(CLI::App& app, CommandContext& ctx) {
   CLI::App* train = app.add_subcommand("train", "Train in one process (deterministic for a seed)");
   train->add_option("config", targs->config, "Experiment config (configs/*.pbtxt)");
   train->add_option("--seed", targs->seed, "Run seed (overrides the config's)");
-  train->add_option("--out", targs->out, "Run directory (default runs/<algo>_<scenario>_seed<S>_<time>)");
+  train->add_option("--out", targs->out,
+                    "Run directory (default runs/<algo>_<scenario>_seed<S>_<time>)");
   train->add_option("--set", targs->sets, "Override a config field: field.path=value (repeatable)");
   train->add_option("--episodes", targs->episodes, "Training episodes (overrides train.episodes)");
-  train->add_option("--resume", targs->resume, "Continue the run in this directory from its latest checkpoint");
+  train->add_option("--resume", targs->resume,
+                    "Continue the run in this directory from its latest checkpoint");
   train->add_flag("--no-progress", targs->no_progress, "No live progress line");
   train->callback([targs, &ctx] { run_train(*targs, ctx); });
 
   auto eargs = std::make_shared<EvalArgs>();
   CLI::App* eval = app.add_subcommand("eval", "Evaluate a checkpoint (exploration off)");
-  eval->add_option("checkpoint", eargs->checkpoint, "Checkpoint file, or a run directory (its latest checkpoint)")
+  eval->add_option("checkpoint", eargs->checkpoint,
+                   "Checkpoint file, or a run directory (its latest checkpoint)")
       ->required();
   eval->add_option("--episodes", eargs->episodes, "Test episodes")->capture_default_str();
   eval->add_option("--seed", eargs->seed, "Seed of the test episodes")->capture_default_str();

@@ -144,12 +144,12 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
   require(t.actor_lr() > 0, origin, "train.actor_lr", t.actor_lr(), "must be > 0");
   require(t.critic_lr() > 0, origin, "train.critic_lr", t.critic_lr(), "must be > 0");
   require(t.grad_clip() > 0, origin, "train.grad_clip", t.grad_clip(), "must be > 0");
-  require(t.gumbel_temperature() > 0, origin, "train.gumbel_temperature",
-          t.gumbel_temperature(), "must be > 0");
+  require(t.gumbel_temperature() > 0, origin, "train.gumbel_temperature", t.gumbel_temperature(),
+          "must be > 0");
   require(t.updates_per_round() > 0, origin, "train.updates_per_round", t.updates_per_round(),
           "must be > 0");
-  require(t.log_every_episodes() > 0, origin, "train.log_every_episodes",
-          t.log_every_episodes(), "must be > 0");
+  require(t.log_every_episodes() > 0, origin, "train.log_every_episodes", t.log_every_episodes(),
+          "must be > 0");
   require(t.checkpoint_every_episodes() > 0, origin, "train.checkpoint_every_episodes",
           t.checkpoint_every_episodes(), "must be > 0");
   require(t.eval_episodes() > 0, origin, "train.eval_episodes", t.eval_episodes(), "must be > 0");

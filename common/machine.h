@@ -5,8 +5,8 @@
 
 namespace cimarl {
 
-std::string cpu_model();   // "model name" from /proc/cpuinfo
-int cpu_count();           // online cores
+std::string cpu_model();  // "model name" from /proc/cpuinfo
+int cpu_count();          // online cores
 std::string host_name();
 
 }  // namespace cimarl

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "learner/maac.h"
 #include "learner/nn/functions.h"
 #include "learner/state_io.h"
 
@@ -285,10 +286,8 @@ std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
   if (a == "ddpg" || a == "maddpg" || a == "cimaddpg") {
     return std::make_unique<ActorCritic>(cfg, layout);
   }
-  if (a == "maac") {
-    throw std::invalid_argument("algorithm 'maac' is not implemented yet (attention critic: planned)");
-  }
-  throw std::invalid_argument("unknown algorithm '" + a + "' (known: ddpg, maddpg, cimaddpg)");
+  if (a == "maac") return std::make_unique<Maac>(cfg, layout);
+  throw std::invalid_argument("unknown algorithm '" + a + "' (known: ddpg, maddpg, cimaddpg, maac)");
 }
 
 }  // namespace cimarl

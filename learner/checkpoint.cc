@@ -19,8 +19,8 @@ constexpr uint32_t kFormat = 1;
 struct Envelope {
   char magic[8];
   uint32_t format;
-  uint32_t crc;       // CRC-32C of the payload
-  uint64_t length;    // payload bytes
+  uint32_t crc;     // CRC-32C of the payload
+  uint64_t length;  // payload bytes
 };
 
 }  // namespace

@@ -17,8 +17,8 @@ nn::Mlp Curiosity::net_for(int input_dim) const {
   return nn::Mlp(s);
 }
 
-Curiosity::Curiosity(const config::CuriosityConfig& cfg, const TransitionLayout& layout,
-                     int batch, Rng& init_rng)
+Curiosity::Curiosity(const config::CuriosityConfig& cfg, const TransitionLayout& layout, int batch,
+                     Rng& init_rng)
     : cfg_(cfg), layout_(layout), batch_(batch) {
   const int n = layout.n_agents;
   nn::AdamOptions opt;
@@ -91,7 +91,8 @@ void Curiosity::compute_errors(int slot, const float* rows) {
       const float mean = static_cast<float>(model.input_stats.mean(i));
       const float inv_std = static_cast<float>(1.0 / model.input_stats.std(i));
       for (int b = 0; b < batch_; ++b) {
-        const float v = (rows[static_cast<size_t>(b) * w + model.input_offset + i] - mean) * inv_std;
+        const float v =
+            (rows[static_cast<size_t>(b) * w + model.input_offset + i] - mean) * inv_std;
         x[static_cast<size_t>(b) * d + i] = std::clamp(v, -clip, clip);
       }
     }
@@ -99,8 +100,8 @@ void Curiosity::compute_errors(int slot, const float* rows) {
     net.forward(model.predictor.data(), x, batch_, s.predictor_ws);
     float* e = s.errors.data() + static_cast<size_t>(m) * batch_;
     const int out = net.shape().output;
-    nn::column_l2_distance(s.predictor_ws.output().data(), s.target_ws.output().data(), out,
-                           batch_, e);
+    nn::column_l2_distance(s.predictor_ws.output().data(), s.target_ws.output().data(), out, batch_,
+                           e);
     nn::column_l2_distance_mean_backward(s.predictor_ws.output().data(),
                                          s.target_ws.output().data(), e, out, batch_,
                                          s.grad_out.data());
@@ -114,9 +115,11 @@ void Curiosity::gcam(const float* global, const float* individual, int n_agents,
                      int agent, float* weights, float* out) {
   for (int b = 0; b < batch; ++b) {
     float mx = individual[b];
-    for (int j = 1; j < n_agents; ++j) mx = std::max(mx, individual[static_cast<size_t>(j) * batch + b]);
+    for (int j = 1; j < n_agents; ++j)
+      mx = std::max(mx, individual[static_cast<size_t>(j) * batch + b]);
     float sum = 0;
-    for (int j = 0; j < n_agents; ++j) sum += std::exp(individual[static_cast<size_t>(j) * batch + b] - mx);
+    for (int j = 0; j < n_agents; ++j)
+      sum += std::exp(individual[static_cast<size_t>(j) * batch + b] - mx);
     const float p = std::exp(individual[static_cast<size_t>(agent) * batch + b] - mx) / sum;
     weights[b] = p;
     out[b] = p * global[b];
@@ -138,9 +141,8 @@ void Curiosity::assign() {
   for (int k = 0; k < n; ++k) {
     Slot& s = slots_[k];
     for (int m = 0; m <= n; ++m) {
-      const float inv = cfg_.normalize_errors()
-                            ? static_cast<float>(1.0 / models_[m].error_stats.std())
-                            : 1.0f;
+      const float inv =
+          cfg_.normalize_errors() ? static_cast<float>(1.0 / models_[m].error_stats.std()) : 1.0f;
       double raw = 0, norm = 0;
       for (int b = 0; b < batch_; ++b) {
         const float e = s.errors[static_cast<size_t>(m) * batch_ + b];

@@ -48,8 +48,8 @@ class Curiosity {
 
   // Pure GCAM on given errors (no state): for each sample b, P_i = softmax over agents of
   // individual[j*batch + b]; out[b] = P_agent * global[b]. Exposed for tests.
-  static void gcam(const float* global, const float* individual, int n_agents, int batch,
-                   int agent, float* weights, float* out);
+  static void gcam(const float* global, const float* individual, int n_agents, int batch, int agent,
+                   float* weights, float* out);
 
   // Appends "intrinsic/..." metrics of the last round.
   void append_metrics(std::vector<Metric>& out) const;
@@ -70,9 +70,9 @@ class Curiosity {
     nn::Matrix input;                          // input_dim x batch, normalised (per model)
     nn::MlpWorkspace target_ws, predictor_ws;  // sized for the largest model
     nn::Matrix grad_out;
-    std::vector<float> errors;                 // num_models x batch
-    std::vector<nn::Params> grads;     // per model predictor gradient
-    std::vector<float> r_cur, weights;         // batch each
+    std::vector<float> errors;          // num_models x batch
+    std::vector<nn::Params> grads;      // per model predictor gradient
+    std::vector<float> r_cur, weights;  // batch each
   };
 
   nn::Mlp net_for(int input_dim) const;

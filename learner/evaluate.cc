@@ -15,7 +15,8 @@ constexpr uint64_t kEvalStreamBase = 1ull << 48;  // far from every training str
 int metric_index(const sim::EnvSpec& spec, const std::string& name) {
   const auto it = std::find(spec.metric_names.begin(), spec.metric_names.end(), name);
   if (it == spec.metric_names.end()) {
-    throw std::invalid_argument("scenario '" + spec.scenario + "' reports no metric '" + name + "'");
+    throw std::invalid_argument("scenario '" + spec.scenario + "' reports no metric '" + name +
+                                "'");
   }
   return static_cast<int>(it - spec.metric_names.begin());
 }

@@ -1,8 +1,36 @@
 #include "learner/policy.h"
 
+#include <cmath>
+
 #include "learner/nn/functions.h"
 
 namespace cimarl {
+namespace {
+
+// One-hot of the argmax of each column of `z` (+ Gumbel noise when rng is not null: a
+// categorical sample of softmax(z), the Gumbel-max trick). Ties go to the first index.
+void one_hot_argmax(const float* z, int dim, int batch, Rng* rng, float* y) {
+  for (int j = 0; j < batch; ++j) {
+    const float* col = z + static_cast<size_t>(j) * dim;
+    float* out = y + static_cast<size_t>(j) * dim;
+    int best = 0;
+    double best_value = -INFINITY;
+    for (int k = 0; k < dim; ++k) {
+      const double v = col[k] + (rng != nullptr ? rng->gumbel() : 0.0);
+      if (v > best_value) {
+        best_value = v;
+        best = k;
+      }
+    }
+    for (int k = 0; k < dim; ++k) out[k] = k == best ? 1.0f : 0.0f;
+  }
+}
+
+}  // namespace
+
+ActionMode action_mode_for(const std::string& algorithm) {
+  return algorithm == "maac" ? ActionMode::kCategorical : ActionMode::kGumbelSoftmax;
+}
 
 nn::MlpShape PolicyShape::actor_shape() const {
   nn::MlpShape s;
@@ -29,7 +57,9 @@ void PolicySet::act(const float* obs, int batch, bool explore, float temperature
     const float* x = obs + static_cast<size_t>(i) * batch * o;
     float* y = actions + static_cast<size_t>(i) * batch * a;
     actor_.forward(params(i), x, batch, ws_);
-    if (explore) {
+    if (shape_.action_mode == ActionMode::kCategorical) {
+      one_hot_argmax(ws_.output().data(), a, batch, explore ? &rng : nullptr, y);
+    } else if (explore) {
       nn::gumbel_softmax(ws_.output().data(), a, batch, temperature, rng, y);
     } else {
       nn::softmax(ws_.output().data(), a, batch, y);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "common/random.h"
@@ -11,12 +12,23 @@
 
 namespace cimarl {
 
+// How act() turns logits into actions.
+//   kGumbelSoftmax (the MADDPG family): exploring, a soft Gumbel-softmax sample; otherwise
+//                  softmax(logits).
+//   kCategorical   (maac): exploring, a one-hot categorical sample (Gumbel-max); otherwise
+//                  the one-hot argmax (MAAC's onehot_from_logits).
+enum class ActionMode { kGumbelSoftmax, kCategorical };
+
+// The action mode an algorithm's actors act with ("maac": kCategorical).
+ActionMode action_mode_for(const std::string& algorithm);
+
 struct PolicyShape {
   int n_agents = 0;
   int obs_dim = 0;
   int act_dim = 0;
   int hidden = 64;
   int layers = 2;
+  ActionMode action_mode = ActionMode::kGumbelSoftmax;
 
   nn::MlpShape actor_shape() const;
 };
@@ -46,8 +58,10 @@ class PolicySet {
 
   // Chooses actions for `batch` observations of every agent.
   // obs: [agent][batch][obs_dim]; actions: [agent][batch][act_dim].
-  // explore: a soft Gumbel-softmax sample (temperature `temperature`) as in training;
-  // otherwise softmax(logits), the evaluation protocol's noise-free action.
+  // kGumbelSoftmax: explore, a soft Gumbel-softmax sample (temperature `temperature`) as in
+  // training; otherwise softmax(logits), the evaluation protocol's noise-free action.
+  // kCategorical: explore, a one-hot categorical sample; otherwise the one-hot argmax
+  // (temperature unused).
   void act(const float* obs, int batch, bool explore, float temperature, Rng& rng,
            float* actions);
 

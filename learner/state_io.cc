@@ -35,8 +35,8 @@ void save_network(proto::LearnerState* out, const std::string& name, const float
   }
 }
 
-void save_network(proto::LearnerState* out, const std::string& name,
-                  const nn::Params& params, const nn::Adam* adam) {
+void save_network(proto::LearnerState* out, const std::string& name, const nn::Params& params,
+                  const nn::Adam* adam) {
   save_network(out, name, params.data(), static_cast<int>(params.size()), adam);
 }
 
@@ -46,7 +46,8 @@ void load_network(const proto::LearnerState& in, const std::string& name, float*
   check_size("network '" + name + "'", net.params_size(), n);
   std::copy(net.params().begin(), net.params().end(), params);
   if (adam != nullptr) {
-    if (!net.has_adam()) throw std::runtime_error("checkpoint network '" + name + "' lacks its optimiser state");
+    if (!net.has_adam())
+      throw std::runtime_error("checkpoint network '" + name + "' lacks its optimiser state");
     check_size("optimiser of '" + name + "'", net.adam().m_size(), n);
     check_size("optimiser of '" + name + "'", net.adam().v_size(), n);
     adam->set_state(net.adam().steps(), {net.adam().m().begin(), net.adam().m().end()},
@@ -54,8 +55,8 @@ void load_network(const proto::LearnerState& in, const std::string& name, float*
   }
 }
 
-void load_network(const proto::LearnerState& in, const std::string& name,
-                  nn::Params& params, nn::Adam* adam) {
+void load_network(const proto::LearnerState& in, const std::string& name, nn::Params& params,
+                  nn::Adam* adam) {
   load_network(in, name, params.data(), static_cast<int>(params.size()), adam);
 }
 

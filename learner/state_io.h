@@ -12,10 +12,10 @@
 
 namespace cimarl {
 
-void save_network(proto::LearnerState* out, const std::string& name,
-                  const nn::Params& params, const nn::Adam* adam);
-void load_network(const proto::LearnerState& in, const std::string& name,
-                  nn::Params& params, nn::Adam* adam);
+void save_network(proto::LearnerState* out, const std::string& name, const nn::Params& params,
+                  const nn::Adam* adam);
+void load_network(const proto::LearnerState& in, const std::string& name, nn::Params& params,
+                  nn::Adam* adam);
 // Same for a network whose parameters live in caller memory of `n` floats.
 void load_network(const proto::LearnerState& in, const std::string& name, float* params, int n,
                   nn::Adam* adam);

@@ -18,7 +18,9 @@ namespace {
 constexpr uint64_t kWorkerStream = 0x4001, kSampleStream = 0x5001;
 constexpr int kKeepCheckpoints = 3;
 
-std::string replay_snapshot_path(const std::string& run_dir) { return run_dir + "/replay.snapshot"; }
+std::string replay_snapshot_path(const std::string& run_dir) {
+  return run_dir + "/replay.snapshot";
+}
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -65,7 +67,8 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
     }
   }
   if (!restored) spdlog::warn("resuming with an empty replay buffer (warm-up starts again)");
-  next_log_ = (episodes_ / cfg_.train().log_every_episodes() + 1) * cfg_.train().log_every_episodes();
+  next_log_ =
+      (episodes_ / cfg_.train().log_every_episodes() + 1) * cfg_.train().log_every_episodes();
   next_checkpoint_ = (episodes_ / cfg_.train().checkpoint_every_episodes() + 1) *
                      cfg_.train().checkpoint_every_episodes();
   spdlog::info("resumed at episode {}, {} env steps, {} updates, replay {}", episodes_, env_steps_,
@@ -162,7 +165,8 @@ void Trainer::run(int64_t total_episodes) {
     }
     if (opt_.write_files && episodes_ >= next_checkpoint_ && episodes_ < total_episodes) {
       save(false);
-      while (next_checkpoint_ <= episodes_) next_checkpoint_ += cfg_.train().checkpoint_every_episodes();
+      while (next_checkpoint_ <= episodes_)
+        next_checkpoint_ += cfg_.train().checkpoint_every_episodes();
     }
     if (opt_.progress && seconds_since(last_progress_) > 0.5) print_progress(false);
     if (opt_.stop != nullptr && opt_.stop->load()) {
@@ -178,8 +182,8 @@ void Trainer::run(int64_t total_episodes) {
 void Trainer::log_metrics(bool /*force*/) {
   if (csv_ == nullptr || logged_episodes_ == 0) return;
   const double n = static_cast<double>(logged_episodes_);
-  csv_->write({episodes_, env_steps_, algorithm_->updates(), seconds_since(start_),
-               sum_return_ / n, sum_coverage_ / n, sum_distance_ / n},
+  csv_->write({episodes_, env_steps_, algorithm_->updates(), seconds_since(start_), sum_return_ / n,
+               sum_coverage_ / n, sum_distance_ / n},
               algorithm_->metrics());
   sum_return_ = sum_coverage_ = sum_distance_ = 0;
   logged_episodes_ = 0;

@@ -20,10 +20,10 @@
 namespace cimarl {
 
 struct TrainerOptions {
-  std::string run_dir;                   // created if missing
-  bool progress = true;                  // live progress line on stderr
+  std::string run_dir;                      // created if missing
+  bool progress = true;                     // live progress line on stderr
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT) to stop at the next boundary
-  bool write_files = true;               // false: no CSV, checkpoints or snapshot (tests)
+  bool write_files = true;                  // false: no CSV, checkpoints or snapshot (tests)
 };
 
 class Trainer {

@@ -50,7 +50,7 @@ struct SnapshotHeader {
   uint64_t magic;
   int32_t n_agents, obs_dim, act_dim, width;
   int64_t capacity, size, next, total_added;
-  uint32_t crc;  // over the rows
+  uint32_t crc;         // over the rows
   uint32_t header_crc;  // over the fields above
 };
 

@@ -1,7 +1,8 @@
 // The row layout of one transition, shared by rollout, replay, the wire and the learner.
 //
 // A row is W = N*O + N*A + N + N*O + 1 floats:
-//   [ obs_1 .. obs_N | act_1 .. act_N | reward_1 .. reward_N | next_obs_1 .. next_obs_N | terminal ]
+//   [ obs_1 .. obs_N | act_1 .. act_N | reward_1 .. reward_N | next_obs_1 .. next_obs_N | terminal
+//   ]
 // so that the first N*O + N*A floats are exactly a centralized critic's input column.
 #pragma once
 

@@ -22,9 +22,9 @@ namespace cimarl::sim {
 struct EnvSpec {
   std::string scenario;
   int n_agents = 0;
-  int obs_dim = 0;          // the same for every agent
-  int act_dim = 0;          // the same for every agent
-  int episode_length = 0;   // fixed length; no early termination in the particle tasks
+  int obs_dim = 0;         // the same for every agent
+  int act_dim = 0;         // the same for every agent
+  int episode_length = 0;  // fixed length; no early termination in the particle tasks
   std::vector<std::string> metric_names;  // e.g. {"coverage", "distance"}
 };
 
@@ -47,13 +47,13 @@ class VectorEnv {
   // Starts a new episode in each environment whose episode has ended.
   virtual void reset_done() = 0;
 
-  virtual const float* observations() const = 0;   // [agent][env][obs_dim]
-  virtual const float* rewards() const = 0;        // [agent][env]
+  virtual const float* observations() const = 0;  // [agent][env][obs_dim]
+  virtual const float* rewards() const = 0;       // [agent][env]
   // Per env: the episode ended this step by a terminal state (bootstrapping stops).
   virtual const uint8_t* terminal() const = 0;
   // Per env: the episode ended this step (terminal or time limit).
   virtual const uint8_t* episode_done() const = 0;
-  virtual const double* metrics() const = 0;       // [env][metric]
+  virtual const double* metrics() const = 0;  // [env][metric]
   // Steps taken in the current episode of each env.
   virtual const int32_t* episode_step() const = 0;
 
@@ -67,9 +67,9 @@ class VectorEnv {
 struct EnvOptions {
   std::string scenario;
   int num_envs = 1;
-  uint64_t seed = 1;        // run seed; env k uses Rng::derive(seed, stream_base + k)
-  uint64_t stream_base = 0; // distinct per worker so workers draw different episodes
-  int threads = 1;          // threads stepping the batch
+  uint64_t seed = 1;         // run seed; env k uses Rng::derive(seed, stream_base + k)
+  uint64_t stream_base = 0;  // distinct per worker so workers draw different episodes
+  int threads = 1;           // threads stepping the batch
 };
 
 // Makes the batch for `options.scenario`; throws std::invalid_argument naming the

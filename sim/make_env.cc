@@ -21,8 +21,8 @@ void check_scenario(const std::string& name, const std::string& origin) {
   if (std::find(names.begin(), names.end(), name) != names.end()) return;
   std::string known;
   for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument(origin + ": field scenario = '" + name + "': unknown scenario (known: " +
-                              known + ")");
+  throw std::invalid_argument(origin + ": field scenario = '" + name +
+                              "': unknown scenario (known: " + known + ")");
 }
 
 }  // namespace cimarl::sim

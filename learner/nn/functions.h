@@ -11,8 +11,7 @@ void softmax(const float* x, int dim, int batch, float* y);
 
 // Soft Gumbel-softmax sample per column: y = softmax((logits + g) / temperature) with
 // g standard Gumbel noise drawn from rng, column after column.
-void gumbel_softmax(const float* logits, int dim, int batch, float temperature, Rng& rng,
-                    float* y);
+void gumbel_softmax(const float* logits, int dim, int batch, float temperature, Rng& rng, float* y);
 
 // Backward of y = softmax(z / temperature) given y and dL/dy: writes dL/dz.
 // Serves softmax (temperature 1) and the Gumbel-softmax sample (noise is constant).

@@ -6,10 +6,10 @@
 #include <memory>
 #include <vector>
 
+#include "common/thread_pool.h"
 #include "sim/env.h"
 #include "sim/particle/scenario.h"
 #include "sim/particle/world_state.h"
-#include "common/thread_pool.h"
 
 namespace cimarl::sim::particle {
 

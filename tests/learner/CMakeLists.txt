@@ -12,3 +12,7 @@ cimarl_test(learner_test
   LIBS cimarl_learner)
 cimarl_test(trainer_test SOURCES trainer_test.cc LIBS cimarl_trainer)
 # --- end algorithms -----------------------------------------------------------------------
+
+# --- maac: attention critic, policy loss, the algorithm ------------------------------------
+cimarl_test(maac_test SOURCES maac_test.cc LIBS cimarl_learner)
+# --- end maac -----------------------------------------------------------------------------

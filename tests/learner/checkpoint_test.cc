@@ -48,7 +48,8 @@ proto::Checkpoint checkpoint_of(const Algorithm& algo) {
 }
 
 std::string temp_dir(const std::string& name) {
-  const auto d = std::filesystem::temp_directory_path() / ("cimarl_" + name + "_" + std::to_string(::getpid()));
+  const auto d = std::filesystem::temp_directory_path() /
+                 ("cimarl_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   make_dirs(d.string());
   return d.string();
