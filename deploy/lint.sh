@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Lint: clang-format over every tracked C/C++ source (.clang-format in the root).
+#   bash deploy/lint.sh          # check; exit 1 and list files that need formatting
+#   bash deploy/lint.sh --fix    # format them in place
+#   bash deploy/lint.sh --tidy   # also run clang-tidy (.clang-tidy) on the sources; needs ./build
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+mapfile -t files < <(git ls-files '*.cc' '*.h')
+case "${1:-}" in
+  --fix) clang-format -i "${files[@]}"; echo "lint: formatted ${#files[@]} files" ;;
+  --tidy)
+    mapfile -t sources < <(git ls-files '*.cc')
+    clang-tidy -p build --quiet "${sources[@]}" ;;
+  *)
+    bad=()
+    for f in "${files[@]}"; do
+      if ! clang-format --dry-run --Werror "$f" >/dev/null 2>&1; then bad+=("$f"); fi
+    done
+    if [ ${#bad[@]} -gt 0 ]; then
+      printf 'lint: not clang-formatted (run bash deploy/lint.sh --fix):\n'
+      printf '  %s\n' "${bad[@]}"
+      exit 1
+    fi
+    echo "lint: ${#files[@]} files clang-formatted" ;;
+esac
