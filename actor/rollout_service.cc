@@ -39,6 +39,7 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
   eo.stream_base = 1000ull * options_.worker_id + 1000000ull * options_.incarnation;
   PolicyShape ps{ctx_.layout.n_agents, ctx_.layout.obs_dim, ctx_.layout.act_dim,
                  ctx_.cfg.network().hidden(), ctx_.cfg.network().layers()};
+  ps.action_mode = action_mode_for(ctx_.cfg.algorithm());  // maac: one-hot categorical actions
   const uint64_t stream =
       kWorkerStream + 0x10000ull * options_.worker_id + 0x1000000ull * options_.incarnation;
   worker_ =

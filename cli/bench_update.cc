@@ -48,6 +48,19 @@ double mlp_flops(int in, int hidden, int layers, int out, int batch) {
 double round_flops(const config::ExperimentConfig& cfg, const sim::EnvSpec& spec) {
   const int n = spec.n_agents, o = spec.obs_dim, a = spec.act_dim, b = cfg.train().batch_size();
   const int h = cfg.network().hidden(), l = cfg.network().layers();
+  if (cfg.algorithm() == "maac") {
+    // Maac::update_round: one attention-critic pass of all agents costs, per agent, the
+    // state-action and state encoders, key/selector/value extractors (H x H each), the
+    // head (2H -> H -> A) and the attention dot products and weighted sums over the N - 1
+    // others. Round: target actors + target critic + critic fwd/bwd(weights and inputs)
+    // + actors + critic fwd + actors bwd(weights).
+    const int hc = cfg.maac().own_defaults() ? cfg.maac().hidden() : h;
+    const double macs = static_cast<double>(o + a) * hc + static_cast<double>(o) * hc +
+                        3.0 * hc * hc + 2.0 * hc * hc + static_cast<double>(hc) * a +
+                        2.0 * (n - 1) * hc;
+    const double fcrit = 2.0 * macs * b * n, fa = mlp_flops(o, h, l, a, b);
+    return n * fa + fcrit + 3 * fcrit + n * fa + fcrit + n * fa;
+  }
   const bool central = cfg.algorithm() != "ddpg";
   const bool curious = cfg.algorithm() == "cimaddpg" || cfg.curiosity().enabled();
   const bool dual = curious && cfg.curiosity().dual_critic();
@@ -122,15 +135,17 @@ void run_update(const UpdateArgs& a, const std::string& command) {
   // Zen 4 and other AVX2/AVX-512 cores: two 256-bit FMA pipes = 32 FP32 FLOPs per cycle.
   const double peak = cpu_mhz() * 1e-3 * 32 * a.threads;
   print_machine(command);
-  std::printf("%s on %s, batch %d, %d threads: %.3f ms per update round (%d agents), "
-              "%.1f GFLOP/s (%.0f%% of %.0f GFLOP/s = nominal clock x 32 FP32 FLOP/cycle x threads; cores boost above the nominal clock)\n",
-              a.algorithm.c_str(), a.scenario.c_str(), a.batch, a.threads, ms, spec.n_agents,
-              gflops, 100 * gflops / std::max(peak, 1e-9), peak);
+  std::printf(
+      "%s on %s, batch %d, %d threads: %.3f ms per update round (%d agents), "
+      "%.1f GFLOP/s (%.0f%% of %.0f GFLOP/s = nominal clock x 32 FP32 FLOP/cycle x threads; cores "
+      "boost above the nominal clock)\n",
+      a.algorithm.c_str(), a.scenario.c_str(), a.batch, a.threads, ms, spec.n_agents, gflops,
+      100 * gflops / std::max(peak, 1e-9), peak);
   if (a.json) {
-    const nlohmann::json j = {{"benchmark", "update"}, {"algorithm", a.algorithm},
-                              {"scenario", a.scenario}, {"batch", a.batch},
-                              {"threads", a.threads}, {"rounds", a.rounds},
-                              {"ms_per_round", ms}, {"gflops", gflops},
+    const nlohmann::json j = {{"benchmark", "update"},        {"algorithm", a.algorithm},
+                              {"scenario", a.scenario},       {"batch", a.batch},
+                              {"threads", a.threads},         {"rounds", a.rounds},
+                              {"ms_per_round", ms},           {"gflops", gflops},
                               {"peak_gflops_estimate", peak}, {"cpu", cpu_model()}};
     std::printf("%s\n", j.dump().c_str());
   }
@@ -155,15 +170,20 @@ void run_train_bench(const TrainArgs& a, const std::string& command) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const int64_t updates = trainer.algorithm().updates() - updates0;
   print_machine(command);
-  std::printf("%s on %s: %d training episodes (%lld env steps, %lld update rounds) in %.3f s: "
-              "%.0f episodes/s, %.2f s per 1000 episodes\n",
-              a.algorithm.c_str(), a.scenario.c_str(), a.episodes,
-              static_cast<long long>(static_cast<int64_t>(a.episodes) * episode_length),
-              static_cast<long long>(updates), s, a.episodes / s, 1000 * s / a.episodes);
+  std::printf(
+      "%s on %s: %d training episodes (%lld env steps, %lld update rounds) in %.3f s: "
+      "%.0f episodes/s, %.2f s per 1000 episodes\n",
+      a.algorithm.c_str(), a.scenario.c_str(), a.episodes,
+      static_cast<long long>(static_cast<int64_t>(a.episodes) * episode_length),
+      static_cast<long long>(updates), s, a.episodes / s, 1000 * s / a.episodes);
   if (a.json) {
-    const nlohmann::json j = {{"benchmark", "train"}, {"algorithm", a.algorithm},
-                              {"scenario", a.scenario}, {"episodes", a.episodes},
-                              {"threads", a.threads}, {"updates", updates}, {"seconds", s},
+    const nlohmann::json j = {{"benchmark", "train"},
+                              {"algorithm", a.algorithm},
+                              {"scenario", a.scenario},
+                              {"episodes", a.episodes},
+                              {"threads", a.threads},
+                              {"updates", updates},
+                              {"seconds", s},
                               {"episodes_per_s", a.episodes / s},
                               {"s_per_1000_episodes", 1000 * s / a.episodes},
                               {"cpu", cpu_model()}};
@@ -181,11 +201,14 @@ std::string command_line(const std::string& sub, const std::string& algorithm,
 void register_bench_update_command(CLI::App& bench, CommandContext& ctx) {
   auto ua = std::make_shared<UpdateArgs>();
   CLI::App* update = bench.add_subcommand("update", "Time one update round of all agents");
-  update->add_option("--algorithm", ua->algorithm, "ddpg, maddpg or cimaddpg")->capture_default_str();
-  update->add_option("--scenario", ua->scenario, "Scenario (sets agents and shapes)")->capture_default_str();
+  update->add_option("--algorithm", ua->algorithm, "ddpg, maddpg, cimaddpg or maac")
+      ->capture_default_str();
+  update->add_option("--scenario", ua->scenario, "Scenario (sets agents and shapes)")
+      ->capture_default_str();
   update->add_option("--batch", ua->batch, "Batch size per agent")->capture_default_str();
   update->add_option("--rounds", ua->rounds, "Timed rounds")->capture_default_str();
-  update->add_option("--threads", ua->threads, "Learner threads (agents in parallel)")->capture_default_str();
+  update->add_option("--threads", ua->threads, "Learner threads (agents in parallel)")
+      ->capture_default_str();
   update->add_flag("--json", ua->json, "Last line: one JSON object with ms_per_round and gflops");
   update->callback([ua, &ctx] {
     run_update(*ua, command_line("update", ua->algorithm, ua->scenario,
@@ -198,16 +221,17 @@ void register_bench_update_command(CLI::App& bench, CommandContext& ctx) {
   auto ta = std::make_shared<TrainArgs>();
   CLI::App* train = bench.add_subcommand(
       "train", "Time training episodes after warm-up, updates included (shared defaults)");
-  train->add_option("--algorithm", ta->algorithm, "ddpg, maddpg or cimaddpg")->capture_default_str();
+  train->add_option("--algorithm", ta->algorithm, "ddpg, maddpg or cimaddpg")
+      ->capture_default_str();
   train->add_option("--scenario", ta->scenario, "Scenario")->capture_default_str();
   train->add_option("--episodes", ta->episodes, "Timed episodes")->capture_default_str();
   train->add_option("--threads", ta->threads, "Learner threads")->capture_default_str();
   train->add_flag("--json", ta->json, "Last line: one JSON object with episodes_per_s");
   train->callback([ta, &ctx] {
-    run_train_bench(*ta, command_line("train", ta->algorithm, ta->scenario,
-                                      " --episodes " + std::to_string(ta->episodes) +
-                                          " --threads " + std::to_string(ta->threads) +
-                                          (ta->json ? " --json" : "")));
+    run_train_bench(*ta,
+                    command_line("train", ta->algorithm, ta->scenario,
+                                 " --episodes " + std::to_string(ta->episodes) + " --threads " +
+                                     std::to_string(ta->threads) + (ta->json ? " --json" : "")));
     ctx.exit_code = 0;
   });
 }

@@ -13,13 +13,11 @@ case "${1:-}" in
     mapfile -t sources < <(git ls-files '*.cc')
     clang-tidy -p build --quiet "${sources[@]}" ;;
   *)
-    bad=()
-    for f in "${files[@]}"; do
-      if ! clang-format --dry-run --Werror "$f" >/dev/null 2>&1; then bad+=("$f"); fi
-    done
-    if [ ${#bad[@]} -gt 0 ]; then
+    # One clang-format call over all files; its diagnostics name the files to fix.
+    if ! report=$(clang-format --dry-run --Werror "${files[@]}" 2>&1); then
       printf 'lint: not clang-formatted (run bash deploy/lint.sh --fix):\n'
-      printf '  %s\n' "${bad[@]}"
+      grep -oE '^[^:]+:[0-9]+:[0-9]+: (error|warning)' <<<"$report" | cut -d: -f1 | sort -u |
+        sed 's/^/  /'
       exit 1
     fi
     echo "lint: ${#files[@]} files clang-formatted" ;;

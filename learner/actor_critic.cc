@@ -103,9 +103,9 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
 ActorCritic::~ActorCritic() = default;
 
 int ActorCritic::action_row(int j) const {
-  return scope_ == CriticScope::kCentralized ? layout_.n_agents * layout_.obs_dim +
-                                                   j * layout_.act_dim
-                                             : layout_.obs_dim;
+  return scope_ == CriticScope::kCentralized
+             ? layout_.n_agents * layout_.obs_dim + j * layout_.act_dim
+             : layout_.obs_dim;
 }
 
 void ActorCritic::update_round(const float* const* batches) {
@@ -195,8 +195,8 @@ void ActorCritic::update_agent(int i, const float* rows) {
   double q_sum = 0;
   for (int b = 0; b < batch_; ++b) q_sum += ag.critic_ws.output().data()[b];
   std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale);
-  critic_net_.backward(ag.ex.params.data(), ag.critic_input.data(), ag.grad_q.data(),
-                       ag.critic_ws, nullptr, ag.grad_input.data());
+  critic_net_.backward(ag.ex.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.critic_ws,
+                       nullptr, ag.grad_input.data());
   ag.grad_actions = ag.grad_input.block(action_row(i), 0, a, batch_);
   if (dual_critic_) {
     critic_net_.forward(ag.in.params.data(), ag.critic_input.data(), batch_, ag.critic_in_ws);
@@ -287,7 +287,8 @@ std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
     return std::make_unique<ActorCritic>(cfg, layout);
   }
   if (a == "maac") return std::make_unique<Maac>(cfg, layout);
-  throw std::invalid_argument("unknown algorithm '" + a + "' (known: ddpg, maddpg, cimaddpg, maac)");
+  throw std::invalid_argument("unknown algorithm '" + a +
+                              "' (known: ddpg, maddpg, cimaddpg, maac)");
 }
 
 }  // namespace cimarl

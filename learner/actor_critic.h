@@ -51,9 +51,9 @@ class ActorCritic final : public Algorithm {
   struct Agent {
     nn::Params actor_target, actor_grad;
     nn::Adam actor_adam;
-    Critic ex;   // extrinsic critic (the only one without curiosity or with a single critic)
-    Critic in;   // intrinsic critic (dual critic only)
-    Rng rng;     // Gumbel noise of this agent's updates
+    Critic ex;  // extrinsic critic (the only one without curiosity or with a single critic)
+    Critic in;  // intrinsic critic (dual critic only)
+    Rng rng;    // Gumbel noise of this agent's updates
     // Workspaces, sized once for the batch.
     nn::Matrix critic_input, next_input, obs, actions, grad_input, grad_input2, grad_actions,
         grad_logits;

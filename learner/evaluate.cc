@@ -45,6 +45,7 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
   const int coverage = metric_index(spec, "coverage"), distance = metric_index(spec, "distance");
   PolicyShape ps{spec.n_agents, spec.obs_dim, spec.act_dim, cfg.network().hidden(),
                  cfg.network().layers()};
+  ps.action_mode = action_mode_for(cfg.algorithm());  // maac: one-hot argmax when evaluating
   RolloutWorker worker(std::move(env), ps, cfg.train().gumbel_temperature(),
                        Rng::derive(seed, kEvalStreamBase - 1));
   worker.set_policy(policy_block, 0);

@@ -44,9 +44,7 @@ class PolicySet {
   int params_per_agent() const { return actor_.num_params(); }
   int num_params() const { return static_cast<int>(params_.size()); }
   float* params(int agent = 0) { return params_.data() + agent * params_per_agent(); }
-  const float* params(int agent = 0) const {
-    return params_.data() + agent * params_per_agent();
-  }
+  const float* params(int agent = 0) const { return params_.data() + agent * params_per_agent(); }
   nn::Params& block() { return params_; }
   const nn::Params& block() const { return params_; }
 
@@ -62,8 +60,7 @@ class PolicySet {
   // training; otherwise softmax(logits), the evaluation protocol's noise-free action.
   // kCategorical: explore, a one-hot categorical sample; otherwise the one-hot argmax
   // (temperature unused).
-  void act(const float* obs, int batch, bool explore, float temperature, Rng& rng,
-           float* actions);
+  void act(const float* obs, int batch, bool explore, float temperature, Rng& rng, float* actions);
 
  private:
   PolicyShape shape_;

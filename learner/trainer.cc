@@ -87,6 +87,7 @@ void Trainer::init(const config::ExperimentConfig& cfg) {
   const TransitionLayout layout{spec.n_agents, spec.obs_dim, spec.act_dim};
   PolicyShape ps{spec.n_agents, spec.obs_dim, spec.act_dim, cfg.network().hidden(),
                  cfg.network().layers()};
+  ps.action_mode = action_mode_for(cfg.algorithm());  // maac: one-hot categorical actions
   worker_ = std::make_unique<RolloutWorker>(std::move(env), ps, cfg.train().gumbel_temperature(),
                                             Rng::derive(cfg.seed(), kWorkerStream));
   algorithm_ = make_algorithm(cfg, layout);

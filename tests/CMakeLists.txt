@@ -16,3 +16,6 @@ foreach(area common sim learner replay actor dds cli system)
     add_subdirectory(${area})
   endif()
 endforeach()
+
+# Lint in the test suite: every tracked source is clang-formatted (deploy/lint.sh).
+add_test(NAME lint.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/lint.sh)

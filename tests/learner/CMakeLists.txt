@@ -14,5 +14,5 @@ cimarl_test(trainer_test SOURCES trainer_test.cc LIBS cimarl_trainer)
 # --- end algorithms -----------------------------------------------------------------------
 
 # --- maac: attention critic, policy loss, the algorithm ------------------------------------
-cimarl_test(maac_test SOURCES maac_test.cc LIBS cimarl_learner)
+cimarl_test(maac_test SOURCES maac_test.cc LIBS cimarl_trainer)
 # --- end maac -----------------------------------------------------------------------------
