@@ -70,7 +70,7 @@ void run_demo(const DemoArgs& args) {
   std::vector<double> episode_return(static_cast<size_t>(m), 0.0);
   const size_t coverage = 0, distance = 1;  // metric order of the particle scenarios
   double sum_return = 0, sum_coverage = 0, sum_distance = 0;
-  int64_t finished = 0, env_steps = 0;
+  int64_t finished = 0, completed = 0, env_steps = 0;  // averaged / all that ended
   const auto start = std::chrono::steady_clock::now();
   while (finished < args.episodes) {
     // Random one-hot actions: the uniform policy over the 5 discrete moves.
@@ -82,6 +82,7 @@ void run_demo(const DemoArgs& args) {
     for (int e = 0; e < m; ++e) {
       episode_return[static_cast<size_t>(e)] += env->rewards()[e];  // agent 0: rewards are shared
       if (!env->episode_done()[e]) continue;
+      ++completed;
       if (finished < args.episodes) {
         sum_return += episode_return[static_cast<size_t>(e)];
         sum_coverage += env->metrics()[static_cast<size_t>(e) * n_metrics + coverage];
@@ -99,11 +100,15 @@ void run_demo(const DemoArgs& args) {
       "scenario %s (%d agents, episode length %d), envs %d, seed %llu, random one-hot policy\n",
       spec.scenario.c_str(), spec.n_agents, spec.episode_length, m,
       static_cast<unsigned long long>(args.seed));
-  std::printf("episodes %lld, env steps %lld, %.3g s, %.3g steps/s\n",
-              static_cast<long long>(finished), static_cast<long long>(env_steps), seconds,
+  // Envs step together, so the last step can end more episodes than asked for; the means
+  // are over the first `finished` of them.
+  std::printf("episodes %lld (%lld ended), env steps %lld, %.3g s, %.3g steps/s\n",
+              static_cast<long long>(finished), static_cast<long long>(completed),
+              static_cast<long long>(env_steps), seconds,
               static_cast<double>(env_steps) / std::max(seconds, 1e-9));
-  std::printf("mean return %.4f, mean coverage %.4f, mean distance %.4f (at the last step)\n",
-              sum_return / n, sum_coverage / n, sum_distance / n);
+  std::printf(
+      "mean over %lld episodes: return %.4f, coverage %.4f, distance %.4f (at the last step)\n",
+      static_cast<long long>(finished), sum_return / n, sum_coverage / n, sum_distance / n);
 }
 
 }  // namespace

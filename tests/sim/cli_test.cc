@@ -100,8 +100,11 @@ TEST_F(CliTest, DemoReportsWhatItDid) {
   const RunResult r = run("demo --scenario sparse_domain --envs 8 --episodes 16 --seed 3");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("scenario sparse_domain"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("episodes 16, env steps 720"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("mean coverage"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("episodes 16 (16 ended), env steps 720"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mean over 16 episodes: return"), std::string::npos) << r.output;
+  // 8 envs stepping together end 8 episodes at once: asking for 12 ends 16, averages 12.
+  const RunResult partial = run("demo --scenario sparse_domain --envs 8 --episodes 12 --seed 3");
+  EXPECT_NE(partial.output.find("episodes 12 (16 ended)"), std::string::npos) << partial.output;
 }
 
 TEST_F(CliTest, BenchEnvJsonLastLine) {
