@@ -16,7 +16,7 @@ target_link_libraries(mlp_timing PRIVATE cimarl_nn cimarl_warnings)
 # --- algorithms: policies, curiosity, the MADDPG family, checkpoints ----------------------
 cimarl_proto_library(cimarl_checkpoint_proto learner/proto/checkpoint.proto)
 cimarl_library(cimarl_learner policy.cc state_io.cc curiosity.cc actor_critic.cc maac.cc checkpoint.cc
-               metrics_csv.cc)
+               metrics_csv.cc actor_set.cc)
 target_link_libraries(cimarl_learner PUBLIC cimarl_nn cimarl_checkpoint_proto cimarl_replay
                       cimarl_common)
 

@@ -49,23 +49,17 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
   const int hidden = cfg.network().hidden(), layers = cfg.network().layers();
   critic_net_ = nn::Mlp(mlp(critic_in_, hidden, layers, 1));
 
-  PolicyShape ps{n, o, a, hidden, layers};
-  policy_ = PolicySet(ps, 1);
   const uint64_t seed = cfg.seed();
   Rng init = Rng::derive(seed, 0x1001);
-  policy_.init(init);
+  actors_ = ActorSet(PolicyShape{n, o, a, hidden, layers}, cfg.train().actor_lr(), init);
 
-  nn::AdamOptions actor_opt, critic_opt;
-  actor_opt.lr = cfg.train().actor_lr();
+  nn::AdamOptions critic_opt;
   critic_opt.lr = cfg.train().critic_lr();
-  const int ap = policy_.params_per_agent(), cp = critic_net_.num_params();
-  const nn::Mlp& actor = policy_.actor();
+  const int cp = critic_net_.num_params();
+  const nn::Mlp& actor = actors_.net();
   agents_.resize(n);
   for (int i = 0; i < n; ++i) {
     Agent& ag = agents_[i];
-    ag.actor_target.assign(policy_.params(i), policy_.params(i) + ap);
-    ag.actor_grad.assign(ap, 0.0f);
-    ag.actor_adam = nn::Adam(ap, actor_opt);
     for (Critic* c : {&ag.ex, &ag.in}) {
       if (c == &ag.in && !dual_critic_) break;
       c->params.resize(cp);
@@ -116,15 +110,15 @@ void ActorCritic::update_round(const float* const* batches) {
     curiosity_->assign();
   }
   pool_->run(n, [&](int i) { update_agent(i, batches[i]); });
-  const int ap = policy_.params_per_agent(), cp = critic_net_.num_params();
+  actors_.soft_update(tau_);
+  const int cp = critic_net_.num_params();
   for (int i = 0; i < n; ++i) {
     Agent& ag = agents_[i];
-    nn::polyak_update(ag.actor_target.data(), policy_.params(i), ap, tau_);
     nn::polyak_update(ag.ex.target.data(), ag.ex.params.data(), cp, tau_);
     if (dual_critic_) nn::polyak_update(ag.in.target.data(), ag.in.params.data(), cp, tau_);
   }
   ++updates_;
-  policy_.set_version(static_cast<uint64_t>(updates_));
+  actors_.policy().set_version(static_cast<uint64_t>(updates_));
   refresh_metrics();
 }
 
@@ -143,7 +137,7 @@ void ActorCritic::update_agent(int i, const float* rows) {
   const int n = layout_.n_agents, o = layout_.obs_dim, a = layout_.act_dim;
   const int w = layout_.row_width();
   const bool central = scope_ == CriticScope::kCentralized;
-  const nn::Mlp& actor = policy_.actor();
+  const nn::Mlp& actor = actors_.net();
   const nn::ConstMatMap batch(rows, w, batch_);
 
   // Critic inputs: (o, a) as stored and (o', a' from the target actors).
@@ -154,7 +148,7 @@ void ActorCritic::update_agent(int i, const float* rows) {
     copy_rows(rows, w, layout_.act_offset(j), a, batch_, ag.critic_input, action_row(j));
     copy_rows(rows, w, layout_.next_obs_offset(j), o, batch_, ag.next_input, obs_row);
     ag.obs = ag.next_input.block(obs_row, 0, o, batch_);
-    actor.forward(agents_[j].actor_target.data(), ag.obs.data(), batch_, ag.target_actor_ws);
+    actor.forward(actors_.target(j), ag.obs.data(), batch_, ag.target_actor_ws);
     nn::gumbel_softmax(ag.target_actor_ws.output().data(), a, batch_, temperature_, ag.rng,
                        ag.actions.data());
     ag.next_input.block(action_row(j), 0, a, batch_) = ag.actions;
@@ -183,7 +177,7 @@ void ActorCritic::update_agent(int i, const float* rows) {
 
   // Actor: ascend Q_ex (+ beta * Q_in) with a_i a Gumbel-softmax sample of the current
   // actor and the other agents' actions from the batch.
-  float* params = policy_.params(i);
+  float* params = actors_.params(i);
   ag.obs = ag.critic_input.block(central ? i * o : 0, 0, o, batch_);
   actor.forward(params, ag.obs.data(), batch_, ag.actor_ws);
   const float* logits = ag.actor_ws.output().data();
@@ -212,11 +206,7 @@ void ActorCritic::update_agent(int i, const float* rows) {
   const float reg_scale = 2.0f * actor_reg_ / (static_cast<float>(batch_) * a);
   const nn::ConstMatMap logit_map(logits, a, batch_);
   ag.grad_logits += reg_scale * logit_map;
-  std::fill(ag.actor_grad.begin(), ag.actor_grad.end(), 0.0f);
-  actor.backward(params, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, ag.actor_grad.data(),
-                 nullptr);
-  nn::clip_grad_norm(ag.actor_grad.data(), static_cast<int>(ag.actor_grad.size()), grad_clip_);
-  ag.actor_adam.step(params, ag.actor_grad.data());
+  actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, grad_clip_);
   ag.q_mean = q_sum / batch_;
   ag.actor_loss = -ag.q_mean + actor_reg_ * logit_map.squaredNorm() / (batch_ * a);
 }
@@ -237,13 +227,11 @@ void ActorCritic::refresh_metrics() {
 void ActorCritic::save(proto::LearnerState* out) const {
   out->set_algorithm(name_);
   out->set_updates(updates_);
-  out->set_policy_version(policy_.version());
-  const int ap = policy_.params_per_agent();
+  out->set_policy_version(actors_.policy().version());
+  actors_.save(out);
   for (int i = 0; i < layout_.n_agents; ++i) {
     const Agent& ag = agents_[i];
     const std::string p = "agent" + std::to_string(i) + "/";
-    save_network(out, p + "actor", policy_.params(i), ap, &ag.actor_adam);
-    save_network(out, p + "actor_target", ag.actor_target, nullptr);
     save_network(out, p + "critic_ex", ag.ex.params, &ag.ex.adam);
     save_network(out, p + "critic_ex_target", ag.ex.target, nullptr);
     if (dual_critic_) {
@@ -260,12 +248,10 @@ void ActorCritic::load(const proto::LearnerState& in) {
     throw std::runtime_error("checkpoint is of algorithm '" + in.algorithm() + "', this run is '" +
                              name_ + "'");
   }
-  const int ap = policy_.params_per_agent();
+  actors_.load(in);
   for (int i = 0; i < layout_.n_agents; ++i) {
     Agent& ag = agents_[i];
     const std::string p = "agent" + std::to_string(i) + "/";
-    load_network(in, p + "actor", policy_.params(i), ap, &ag.actor_adam);
-    load_network(in, p + "actor_target", ag.actor_target, nullptr);
     load_network(in, p + "critic_ex", ag.ex.params, &ag.ex.adam);
     load_network(in, p + "critic_ex_target", ag.ex.target, nullptr);
     if (dual_critic_) {
@@ -276,7 +262,7 @@ void ActorCritic::load(const proto::LearnerState& in) {
   }
   if (curiosity_) curiosity_->load(in);
   updates_ = in.updates();
-  policy_.set_version(in.policy_version());
+  actors_.policy().set_version(in.policy_version());
   refresh_metrics();
 }
 

@@ -14,6 +14,7 @@
 #include "common/proto/config.pb.h"
 #include "common/random.h"
 #include "common/thread_pool.h"
+#include "learner/actor_set.h"
 #include "learner/algorithm.h"
 #include "learner/curiosity.h"
 #include "learner/nn/mlp.h"
@@ -32,7 +33,7 @@ class ActorCritic final : public Algorithm {
   const TransitionLayout& layout() const override { return layout_; }
   int batch_size() const override { return batch_; }
   int batches_per_round() const override { return layout_.n_agents; }
-  const PolicySet& policy() const override { return policy_; }
+  const PolicySet& policy() const override { return actors_.policy(); }
   void update_round(const float* const* batches) override;
   int64_t updates() const override { return updates_; }
   const std::vector<Metric>& metrics() const override { return metrics_; }
@@ -49,8 +50,6 @@ class ActorCritic final : public Algorithm {
     nn::Adam adam;
   };
   struct Agent {
-    nn::Params actor_target, actor_grad;
-    nn::Adam actor_adam;
     Critic ex;  // extrinsic critic (the only one without curiosity or with a single critic)
     Critic in;  // intrinsic critic (dual critic only)
     Rng rng;    // Gumbel noise of this agent's updates
@@ -76,7 +75,7 @@ class ActorCritic final : public Algorithm {
   bool dual_critic_;
   int critic_in_;
   nn::Mlp critic_net_;
-  PolicySet policy_;  // the actors (current parameters)
+  ActorSet actors_;
   std::vector<Agent> agents_;
   std::unique_ptr<Curiosity> curiosity_;
   std::unique_ptr<ThreadPool> pool_;

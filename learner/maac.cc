@@ -418,16 +418,14 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
   critic_ = AttentionCritic(cs);
 
   PolicyShape ps{n, o, a, cfg.network().hidden(), cfg.network().layers(), ActionMode::kCategorical};
-  policy_ = PolicySet(ps, 1);
   const uint64_t seed = cfg.seed();
   Rng init = Rng::derive(seed, 0x1001);
-  policy_.init(init);
+  actors_ = ActorSet(ps, actor_lr, init);
   critic_params_.assign(critic_.num_params(), 0.0f);
   critic_.init(critic_params_.data(), init);
   critic_target_ = critic_params_;
   critic_grad_.assign(critic_.num_params(), 0.0f);
-  nn::AdamOptions actor_opt, critic_opt;
-  actor_opt.lr = actor_lr;
+  nn::AdamOptions critic_opt;
   critic_opt.lr = critic_lr;
   critic_adam_ = nn::Adam(critic_.num_params(), critic_opt);
   ws_ = critic_.make_workspace(batch_);
@@ -435,14 +433,10 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
   target_y_.assign(static_cast<size_t>(n) * batch_, 0.0f);
   grad_q_.assign(static_cast<size_t>(n) * batch_, 0.0f);
 
-  const int ap = policy_.params_per_agent();
-  const nn::Mlp& actor = policy_.actor();
+  const nn::Mlp& actor = actors_.net();
   agents_.resize(n);
   for (int i = 0; i < n; ++i) {
     Agent& ag = agents_[i];
-    ag.actor_target.assign(policy_.params(i), policy_.params(i) + ap);
-    ag.actor_grad.assign(ap, 0.0f);
-    ag.actor_adam = nn::Adam(ap, actor_opt);
     ag.rng = Rng::derive(seed, 0x2000 + i);
     ag.obs.resize(o, batch_);
     ag.next_obs.resize(o, batch_);
@@ -490,7 +484,7 @@ void Maac::update_round(const float* const* batches) {
   const int n = layout_.n_agents, o = layout_.obs_dim, a = layout_.act_dim;
   const int w = layout_.row_width(), b = batch_;
   const nn::ConstMatMap rows(batches[0], w, b);
-  const nn::Mlp& actor = policy_.actor();
+  const nn::Mlp& actor = actors_.net();
 
   // Inputs, and next actions sampled from the target policies with their log-probabilities.
   pool_->run(n, [&](int j) {
@@ -498,7 +492,7 @@ void Maac::update_round(const float* const* batches) {
     ag.obs = rows.middleRows(layout_.obs_offset(j), o);
     ag.act = rows.middleRows(layout_.act_offset(j), a);
     ag.next_obs = rows.middleRows(layout_.next_obs_offset(j), o);
-    actor.forward(ag.actor_target.data(), ag.next_obs.data(), b, ag.target_actor_ws);
+    actor.forward(actors_.target(j), ag.next_obs.data(), b, ag.target_actor_ws);
     sample(ag, ag.target_actor_ws.output().data(), ag.next_act.data(), ag.next_logp.data());
   });
 
@@ -540,7 +534,7 @@ void Maac::update_round(const float* const* batches) {
   // evaluates all of them (attention_sac.py update_policies).
   pool_->run(n, [&](int i) {
     Agent& ag = agents_[i];
-    actor.forward(policy_.params(i), ag.obs.data(), b, ag.actor_ws);
+    actor.forward(actors_.params(i), ag.obs.data(), b, ag.actor_ws);
     sample(ag, ag.actor_ws.output().data(), ag.pol_act.data(), nullptr);
   });
   critic_.forward(critic_params_.data(), obs_ptr_.data(), pol_act_ptr_.data(), b, ws_, pool_.get());
@@ -559,21 +553,13 @@ void Maac::update_round(const float* const* batches) {
       for (int k = 0; k < a; ++k) ent -= std::exp(z[k] - lse) * (z[k] - lse);
     }
     ag.entropy = ent / b;
-    float* params = policy_.params(i);
-    std::fill(ag.actor_grad.begin(), ag.actor_grad.end(), 0.0f);
-    actor.backward(params, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, ag.actor_grad.data(),
-                   nullptr);
-    nn::clip_grad_norm(ag.actor_grad.data(), static_cast<int>(ag.actor_grad.size()), actor_clip_);
-    ag.actor_adam.step(params, ag.actor_grad.data());
+    actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, actor_clip_);
   });
 
-  const int ap = policy_.params_per_agent();
   nn::polyak_update(critic_target_.data(), critic_params_.data(), critic_.num_params(), tau_);
-  for (int i = 0; i < n; ++i) {
-    nn::polyak_update(agents_[i].actor_target.data(), policy_.params(i), ap, tau_);
-  }
+  actors_.soft_update(tau_);
   ++updates_;
-  policy_.set_version(static_cast<uint64_t>(updates_));
+  actors_.policy().set_version(static_cast<uint64_t>(updates_));
   refresh_metrics();
 }
 
@@ -594,15 +580,13 @@ void Maac::refresh_metrics() {
 void Maac::save(proto::LearnerState* out) const {
   out->set_algorithm("maac");
   out->set_updates(updates_);
-  out->set_policy_version(policy_.version());
+  out->set_policy_version(actors_.policy().version());
   save_network(out, "critic", critic_params_, &critic_adam_);
   save_network(out, "critic_target", critic_target_, nullptr);
-  const int ap = policy_.params_per_agent();
+  actors_.save(out);
   for (int i = 0; i < layout_.n_agents; ++i) {
     const Agent& ag = agents_[i];
     const std::string p = "agent" + std::to_string(i) + "/";
-    save_network(out, p + "actor", policy_.params(i), ap, &ag.actor_adam);
-    save_network(out, p + "actor_target", ag.actor_target, nullptr);
     save_rng(out->mutable_rngs(), p + "noise", ag.rng);
   }
 }
@@ -614,16 +598,14 @@ void Maac::load(const proto::LearnerState& in) {
   }
   load_network(in, "critic", critic_params_, &critic_adam_);
   load_network(in, "critic_target", critic_target_, nullptr);
-  const int ap = policy_.params_per_agent();
+  actors_.load(in);
   for (int i = 0; i < layout_.n_agents; ++i) {
     Agent& ag = agents_[i];
     const std::string p = "agent" + std::to_string(i) + "/";
-    load_network(in, p + "actor", policy_.params(i), ap, &ag.actor_adam);
-    load_network(in, p + "actor_target", ag.actor_target, nullptr);
     load_rng(in.rngs(), p + "noise", ag.rng);
   }
   updates_ = in.updates();
-  policy_.set_version(in.policy_version());
+  actors_.policy().set_version(in.policy_version());
   refresh_metrics();
 }
 

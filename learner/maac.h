@@ -35,6 +35,7 @@
 #include "common/proto/config.pb.h"
 #include "common/random.h"
 #include "common/thread_pool.h"
+#include "learner/actor_set.h"
 #include "learner/algorithm.h"
 #include "learner/nn/mlp.h"
 #include "learner/nn/optim.h"
@@ -148,7 +149,7 @@ class Maac final : public Algorithm {
   const TransitionLayout& layout() const override { return layout_; }
   int batch_size() const override { return batch_; }
   int batches_per_round() const override { return 1; }  // one batch for all agents
-  const PolicySet& policy() const override { return policy_; }
+  const PolicySet& policy() const override { return actors_.policy(); }
   void update_round(const float* const* batches) override;
   int64_t updates() const override { return updates_; }
   const std::vector<Metric>& metrics() const override { return metrics_; }
@@ -163,8 +164,6 @@ class Maac final : public Algorithm {
 
  private:
   struct Agent {
-    nn::Params actor_target, actor_grad;
-    nn::Adam actor_adam;
     Rng rng;  // categorical samples of this agent's target and current policy
     nn::Matrix obs, act, next_obs, next_act, pol_act, grad_logits;
     std::vector<float> next_logp, coef;
@@ -186,7 +185,7 @@ class Maac final : public Algorithm {
   AttentionCritic::Workspace ws_, target_ws_;
   std::vector<float> target_y_, grad_q_;
   std::vector<const float*> obs_ptr_, act_ptr_, next_obs_ptr_, next_act_ptr_, pol_act_ptr_;
-  PolicySet policy_;
+  ActorSet actors_;
   std::vector<Agent> agents_;
   std::unique_ptr<ThreadPool> pool_;
   int64_t updates_ = 0;
