@@ -2,19 +2,25 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
 
 namespace cimarl {
 
 RolloutWorker::RolloutWorker(std::unique_ptr<sim::VectorEnv> env, const PolicyShape& policy_shape,
-                             float temperature, Rng rng)
+                             float temperature, Rng rng, int threads)
     : env_(std::move(env)), temperature_(temperature), rng_(rng) {
+  if (threads < 1) {
+    throw std::invalid_argument("RolloutWorker threads must be at least 1, got " +
+                                std::to_string(threads));
+  }
   const sim::EnvSpec& spec = env_->spec();
   if (policy_shape.n_agents != spec.n_agents || policy_shape.obs_dim != spec.obs_dim ||
       policy_shape.act_dim != spec.act_dim) {
     throw std::invalid_argument("policy shape does not match scenario '" + spec.scenario + "'");
   }
   layout_ = TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim};
-  policy_ = PolicySet(policy_shape, env_->num_envs());
+  policy_ = PolicySet(policy_shape, env_->num_envs(), threads);
+  if (threads > 1) pool_ = std::make_unique<ThreadPool>(threads);
   actions_.resize(static_cast<size_t>(spec.n_agents) * env_->num_envs() * spec.act_dim);
   returns_.assign(env_->num_envs(), 0.0);
   boundary_env_rng_ = env_->rng_state();
@@ -44,7 +50,7 @@ void RolloutWorker::step(float* rows, bool exploring) {
   const int n = layout_.n_agents, o = layout_.obs_dim, a = layout_.act_dim;
   const int w = layout_.row_width();
   const float* obs = env_->observations();
-  policy_.act(obs, m, exploring, temperature_, rng_, actions_.data());
+  policy_.act(obs, m, exploring, temperature_, rng_, actions_.data(), pool_.get());
   for (int e = 0; e < m; ++e) {
     float* row = rows + static_cast<size_t>(e) * w;
     for (int j = 0; j < n; ++j) {

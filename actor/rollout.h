@@ -4,9 +4,11 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "common/random.h"
+#include "common/thread_pool.h"
 #include "learner/policy.h"
 #include "replay/transition.h"
 #include "sim/env.h"
@@ -20,9 +22,10 @@ struct EpisodeResult {
 
 class RolloutWorker {
  public:
-  // Takes ownership of `env`; the policy's shapes must match the env's.
+  // Takes ownership of `env`; the policy's shapes must match the env's. `threads`: threads
+  // the actors act on (slices of the envs); the actions do not depend on it.
   RolloutWorker(std::unique_ptr<sim::VectorEnv> env, const PolicyShape& policy_shape,
-                float temperature, Rng rng);
+                float temperature, Rng rng, int threads = 1);
 
   sim::VectorEnv& env() { return *env_; }
   const TransitionLayout& layout() const { return layout_; }
@@ -56,6 +59,7 @@ class RolloutWorker {
   std::unique_ptr<sim::VectorEnv> env_;
   TransitionLayout layout_;
   PolicySet policy_;
+  std::unique_ptr<ThreadPool> pool_;  // null with one thread
   float temperature_;
   Rng rng_;
   std::vector<float> actions_;

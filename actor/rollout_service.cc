@@ -44,7 +44,7 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
       kWorkerStream + 0x10000ull * options_.worker_id + 0x1000000ull * options_.incarnation;
   worker_ =
       std::make_unique<RolloutWorker>(sim::make_env(eo), ps, ctx_.cfg.train().gumbel_temperature(),
-                                      Rng::derive(ctx_.cfg.seed(), stream));
+                                      Rng::derive(ctx_.cfg.seed(), stream), eo.threads);
   const auto& names = worker_->env().spec().metric_names;
   for (size_t i = 0; i < names.size(); ++i) {
     if (names[i] == "coverage") coverage_index_ = static_cast<int>(i);

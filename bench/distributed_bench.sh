@@ -24,39 +24,52 @@ echo "machine: $(uname -srm), $(nproc) cores, $(lscpu | sed -n 's/^Model name: *
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 
 echo
-echo "== 1. worker -> replay, ${seconds} s, no rate limit (replay.max_unserved_rounds=0, warm-up never ends:\n   the learner only publishes its initial weights)"
-for envs in 1 8; do
-  common=(--domain 214 --run-id tp-$envs --set replay.max_unserved_rounds=0
-          --set rollout.envs=$envs --set train.warmup_transitions=100000000)
-  echo "\$ timeout 60 $cimarl replay $config --out $work/tp$envs ${common[*]} &"
-  echo "\$ timeout 60 $cimarl learner $config --out $work/tp$envs ${common[*]} &"
-  echo "\$ timeout 60 $cimarl worker $config ${common[*]}   (SIGTERM after ${seconds} s)"
-  timeout 60 "$cimarl" replay "$config" --out "$work/tp$envs" --fresh "${common[@]}" \
-    --set replay.snapshot_period_s=0 >"$work/replay$envs.log" 2>&1 &
-  replay_pid=$!
-  timeout 60 "$cimarl" learner "$config" --out "$work/tp$envs" --fresh "${common[@]}" \
-    >"$work/learner$envs.log" 2>&1 &
-  learner_pid=$!
+echo "== 1. worker -> replay, ${seconds} s, no rate limit (replay.max_unserved_rounds=0, warm-up never ends:"
+echo "   the learner only publishes its initial weights). CPU = user + system seconds per wall second."
+TIMEFORMAT='%U %S %R'
+# cpu_share FILE: "user sys real" of bash's time -> cores used
+cpu_share() { awk '{ if ($3 > 0) printf "%.2f", ($1 + $2) / $3; else print 0 }' "$1"; }
+for setting in "1 1" "8 1" "64 1" "64 2"; do
+  read -r envs threads <<<"$setting"
+  tag=$envs-$threads
+  common=(--domain 214 --run-id tp-$tag --set replay.max_unserved_rounds=0
+          --set rollout.envs=$envs --set rollout.threads=$threads --set train.warmup_transitions=100000000)
+  # Each process stops on SIGTERM from its timeout: the worker after $seconds, replay and
+  # learner (started 0.5 s earlier) 1.5 s after the worker.
+  echo "\$ timeout -s TERM $((seconds + 2)) $cimarl replay $config --out $work/tp$tag ${common[*]} &"
+  echo "\$ timeout -s TERM $((seconds + 2)) $cimarl learner $config --out $work/tp$tag ${common[*]} &"
+  echo "\$ timeout -s TERM $seconds $cimarl worker $config ${common[*]}"
+  { time timeout -s TERM $((seconds + 2)) "$cimarl" replay "$config" --out "$work/tp$tag" --fresh \
+      "${common[@]}" --set replay.snapshot_period_s=0 >"$work/replay$tag.log" 2>&1; } \
+    2>"$work/replay$tag.time" &
+  replay_job=$!
+  timeout -s TERM $((seconds + 2)) "$cimarl" learner "$config" --out "$work/tp$tag" --fresh \
+    "${common[@]}" >"$work/learner$tag.log" 2>&1 &
+  learner_job=$!
   sleep 0.5
-  timeout 60 "$cimarl" worker "$config" "${common[@]}" >"$work/worker$envs.log" 2>&1 &
-  worker_pid=$!
-  sleep "$seconds"
-  kill -TERM "$worker_pid"; wait "$worker_pid" || true
-  sleep 0.5
-  kill -TERM "$replay_pid" "$learner_pid"; wait "$replay_pid" "$learner_pid" || true
-  stored=$(sed -n 's/.*replay: stopped with \([0-9]*\) transitions stored, \([0-9]*\) gaps.*/\1 \2/p' "$work/replay$envs.log")
-  echo "envs=$envs: stored, gaps = $stored -> $(awk -v s="${stored%% *}" -v t="$seconds" 'BEGIN{printf "%.0f", s/t}') transitions/s"
+  { time timeout -s TERM "$seconds" "$cimarl" worker "$config" "${common[@]}" \
+      >"$work/worker$tag.log" 2>&1; } 2>"$work/worker$tag.time" || true
+  wait "$replay_job" "$learner_job" || true
+  stored=$(sed -n 's/.*replay: stopped with \([0-9]*\) transitions stored, \([0-9]*\) gaps.*/\1 \2/p' "$work/replay$tag.log")
+  echo "envs=$envs threads=$threads: stored, gaps = $stored -> $(awk -v s="${stored%% *}" -v t="$seconds" 'BEGIN{printf "%.0f", s/t}') transitions/s;" \
+       "CPU worker $(cpu_share "$work/worker$tag.time"), replay $(cpu_share "$work/replay$tag.time") cores"
 done
 pub_cmd="CYCLONEDDS_URI=file://$lo timeout 20 ddsperf -i 215 -k all -D 7 pub size $size"
 sub_cmd="CYCLONEDDS_URI=file://$lo timeout 20 ddsperf -i 215 -k all -D 6 sub"
 echo "\$ $pub_cmd &"; echo "\$ $sub_cmd"
-CYCLONEDDS_URI="file://$lo" timeout 20 ddsperf -i 215 -k all -D 7 pub size "$size" >"$work/pub.out" 2>&1 &
+{ time CYCLONEDDS_URI="file://$lo" timeout 20 ddsperf -i 215 -k all -D 7 pub size "$size" >"$work/pub.out" 2>&1; } \
+  2>"$work/pub.time" &
 pub_pid=$!
-CYCLONEDDS_URI="file://$lo" timeout 20 ddsperf -i 215 -k all -D 6 sub >"$work/sub.out" 2>&1 || true
+{ time CYCLONEDDS_URI="file://$lo" timeout 20 ddsperf -i 215 -k all -D 6 sub >"$work/sub.out" 2>&1; } \
+  2>"$work/sub.time" || true
 wait "$pub_pid" || true
 ddsperf_rate=$(awk '/size '"$size"' total/ { for (i = 1; i <= NF; ++i) if ($i == "rate") r = $(i + 1);
                  if (++n > 1) { sum += r; ++m } } END { if (m) printf "%.0f", sum / m * 1000; else print 0 }' "$work/sub.out")
-echo "ddsperf: $ddsperf_rate samples/s of $size bytes = $((ddsperf_rate * 100)) transitions/s"
+echo "ddsperf: $ddsperf_rate samples/s of $size bytes = $((ddsperf_rate * 100)) transitions/s;" \
+     "CPU pub $(cpu_share "$work/pub.time"), sub $(cpu_share "$work/sub.time") cores"
+echo "acting alone (one thread, the worker's ceiling before env, packing and transport):"
+echo "\$ $build/bench/learner_bench --benchmark_filter=BM_Actor"
+"$build/bench/learner_bench" --benchmark_filter=BM_Actor 2>/dev/null | grep '^BM_'
 
 echo
 echo "== 2. weight broadcast latency"

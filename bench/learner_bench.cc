@@ -52,6 +52,26 @@ void BM_ActorInference(benchmark::State& state) {
 }
 BENCHMARK(BM_ActorInference)->Arg(1)->Arg(64)->Arg(256);
 
+// The forward passes alone (no sampling): what acting costs without the Gumbel draws.
+void BM_ActorForward(benchmark::State& state) {
+  const int envs = static_cast<int>(state.range(0));
+  const PolicyShape shape{3, 18, 5, 64, 2};
+  const nn::Mlp actor(shape.actor_shape());
+  nn::MlpWorkspace ws(actor.shape(), envs);
+  Rng rng(2);
+  std::vector<float> params(actor.num_params());
+  actor.init(params.data(), rng);
+  std::vector<float> obs(3 * envs * 18);
+  for (auto& v : obs) v = static_cast<float>(rng.uniform(-1, 1));
+  for (auto _ : state) {
+    for (int i = 0; i < 3; ++i) actor.forward(params.data(), obs.data() + i * envs * 18, envs, ws);
+    benchmark::DoNotOptimize(ws.output().data());
+  }
+  state.SetItemsProcessed(state.iterations() * envs);
+  state.SetLabel("items = env steps (3 actor forward passes)");
+}
+BENCHMARK(BM_ActorForward)->Arg(64)->Arg(256);
+
 }  // namespace
 }  // namespace cimarl
 

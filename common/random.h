@@ -52,6 +52,8 @@ class Rng {
   // Uniform in (0, 1): never 0, safe for logarithms.
   double uniform_open() { return (static_cast<double>(next_u64() >> 11) + 0.5) * 0x1.0p-53; }
   float uniform_float() { return static_cast<float>(next_u64() >> 40) * 0x1.0p-24f; }
+  // Uniform float in the open interval (0, 1): k + 1/2 over 2^23, from 2^-24 to 1 - 2^-24.
+  float uniform_open_float() { return (static_cast<float>(next_u64() >> 41) + 0.5f) * 0x1.0p-23f; }
   // Uniform integer in [0, n).
   uint64_t below(uint64_t n) {
     // Lemire's multiply-shift; the bias is below 2^-64 * n, irrelevant for replay sampling.

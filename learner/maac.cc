@@ -445,6 +445,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
     ag.pol_act.resize(a, batch_);
     ag.grad_logits.resize(a, batch_);
     ag.next_logp.resize(batch_);
+    ag.noise.resize(static_cast<size_t>(a) * batch_);
     ag.coef.resize(batch_);
     ag.actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
     ag.target_actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
@@ -462,21 +463,15 @@ Maac::~Maac() = default;
 
 void Maac::sample(Agent& ag, const float* logits, float* onehot, float* logp) {
   const int a = layout_.act_dim;
+  // Gumbel-max: argmax(z + g) is a sample of softmax(z) (MAAC's categorical_sample).
+  nn::fill_uniform_open(ag.rng, a * batch_, ag.noise.data());
+  nn::uniform_to_gumbel(ag.noise.data(), a * batch_);
+  nn::one_hot_argmax(logits, ag.noise.data(), a, batch_, onehot);
+  if (logp == nullptr) return;
   for (int c = 0; c < batch_; ++c) {
-    const float* z = logits + static_cast<size_t>(c) * a;
-    float* y = onehot + static_cast<size_t>(c) * a;
-    // Gumbel-max: argmax(z + g) is a sample of softmax(z) (MAAC's categorical_sample).
-    int best = 0;
-    double best_v = -INFINITY;
-    for (int k = 0; k < a; ++k) {
-      const double v = z[k] + ag.rng.gumbel();
-      if (v > best_v) {
-        best_v = v;
-        best = k;
-      }
-    }
-    for (int k = 0; k < a; ++k) y[k] = k == best ? 1.0f : 0.0f;
-    if (logp != nullptr) logp[c] = static_cast<float>(log_softmax_at(z, a, best));
+    const float* y = onehot + static_cast<size_t>(c) * a;
+    const int chosen = static_cast<int>(std::max_element(y, y + a) - y);
+    logp[c] = static_cast<float>(log_softmax_at(logits + static_cast<size_t>(c) * a, a, chosen));
   }
 }
 

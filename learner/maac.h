@@ -167,6 +167,7 @@ class Maac final : public Algorithm {
     Rng rng;  // categorical samples of this agent's target and current policy
     nn::Matrix obs, act, next_obs, next_act, pol_act, grad_logits;
     std::vector<float> next_logp, coef;
+    std::vector<float> noise;  // act_dim x batch Gumbel noise of the last sample
     nn::MlpWorkspace actor_ws, target_actor_ws;
     double critic_loss = 0, actor_loss = 0, q_mean = 0, entropy = 0;
   };

@@ -1,29 +1,23 @@
 #include "learner/policy.h"
 
-#include <cmath>
+#include <algorithm>
+#include <stdexcept>
+#include <string>
 
 #include "learner/nn/functions.h"
 
 namespace cimarl {
 namespace {
 
-// One-hot of the argmax of each column of `z` (+ Gumbel noise when rng is not null: a
-// categorical sample of softmax(z), the Gumbel-max trick). Ties go to the first index.
-void one_hot_argmax(const float* z, int dim, int batch, Rng* rng, float* y) {
-  for (int j = 0; j < batch; ++j) {
-    const float* col = z + static_cast<size_t>(j) * dim;
-    float* out = y + static_cast<size_t>(j) * dim;
-    int best = 0;
-    double best_value = -INFINITY;
-    for (int k = 0; k < dim; ++k) {
-      const double v = col[k] + (rng != nullptr ? rng->gumbel() : 0.0);
-      if (v > best_value) {
-        best_value = v;
-        best = k;
-      }
-    }
-    for (int k = 0; k < dim; ++k) out[k] = k == best ? 1.0f : 0.0f;
-  }
+// Slices start at multiples of 16 samples. Eigen's matrix product computes a column with
+// different code depending on where it falls in the blocks of columns (full blocks of nr
+// columns, or the remainder), so slices that start elsewhere would give actions that
+// differ in the last bit from the unsliced batch's.
+constexpr int kSliceAlign = 16;
+
+int slice_size(int batch, int slices) {
+  const int even = (batch + slices - 1) / slices;
+  return std::min(batch, (even + kSliceAlign - 1) / kSliceAlign * kSliceAlign);
 }
 
 }  // namespace
@@ -40,10 +34,13 @@ nn::MlpShape PolicyShape::actor_shape() const {
   return s;
 }
 
-PolicySet::PolicySet(PolicyShape shape, int max_batch)
+PolicySet::PolicySet(PolicyShape shape, int max_batch, int max_threads)
     : shape_(shape), actor_(shape.actor_shape()) {
   params_.assign(static_cast<size_t>(shape.n_agents) * actor_.num_params(), 0.0f);
-  ws_ = nn::MlpWorkspace(actor_.shape(), max_batch);
+  const int slices = std::max(1, std::min(max_threads, max_batch));
+  ws_.assign(slices, nn::MlpWorkspace(actor_.shape(), max_batch));
+  noise_.resize(static_cast<size_t>(shape.n_agents) * max_batch * shape.act_dim);
+  max_batch_ = max_batch;
 }
 
 void PolicySet::init(Rng& rng) {
@@ -51,19 +48,41 @@ void PolicySet::init(Rng& rng) {
 }
 
 void PolicySet::act(const float* obs, int batch, bool explore, float temperature, Rng& rng,
-                    float* actions) {
-  const int o = shape_.obs_dim, a = shape_.act_dim;
-  for (int i = 0; i < shape_.n_agents; ++i) {
-    const float* x = obs + static_cast<size_t>(i) * batch * o;
-    float* y = actions + static_cast<size_t>(i) * batch * a;
-    actor_.forward(params(i), x, batch, ws_);
-    if (shape_.action_mode == ActionMode::kCategorical) {
-      one_hot_argmax(ws_.output().data(), a, batch, explore ? &rng : nullptr, y);
-    } else if (explore) {
-      nn::gumbel_softmax(ws_.output().data(), a, batch, temperature, rng, y);
-    } else {
-      nn::softmax(ws_.output().data(), a, batch, y);
+                    float* actions, ThreadPool* pool) {
+  const int n = shape_.n_agents, o = shape_.obs_dim, a = shape_.act_dim;
+  if (batch < 1 || batch > max_batch_) {
+    throw std::invalid_argument("PolicySet::act: batch " + std::to_string(batch) + " outside 1.." +
+                                std::to_string(max_batch_));
+  }
+  const int threads = pool != nullptr ? pool->threads() : 1;
+  const int per_slice = slice_size(batch, std::min(threads, static_cast<int>(ws_.size())));
+  const int slices = (batch + per_slice - 1) / per_slice;
+  if (explore) nn::fill_uniform_open(rng, n * batch * a, noise_.data());
+  auto act_slice = [&](int s) {
+    const int begin = s * per_slice;
+    const int count = std::min(per_slice, batch - begin);
+    if (count <= 0) return;
+    nn::MlpWorkspace& ws = ws_[s];
+    for (int i = 0; i < n; ++i) {
+      const size_t first = static_cast<size_t>(i) * batch + begin;
+      actor_.forward(params(i), obs + first * o, count, ws);
+      const float* z = ws.output().data();
+      float* y = actions + first * a;
+      float* g = explore ? noise_.data() + first * a : nullptr;
+      if (g != nullptr) nn::uniform_to_gumbel(g, count * a);
+      if (shape_.action_mode == ActionMode::kCategorical) {
+        nn::one_hot_argmax(z, g, a, count, y);
+      } else if (g != nullptr) {
+        nn::perturbed_softmax(z, g, a, count, temperature, y);
+      } else {
+        nn::softmax(z, a, count, y);
+      }
     }
+  };
+  if (slices > 1) {
+    pool->run(slices, act_slice);
+  } else {
+    act_slice(0);
   }
 }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/random.h"
+#include "common/thread_pool.h"
 #include "learner/nn/mlp.h"
 
 namespace cimarl {
@@ -36,8 +37,9 @@ struct PolicyShape {
 class PolicySet {
  public:
   PolicySet() = default;
-  // `max_batch`: the most observations one act() call handles per agent.
-  PolicySet(PolicyShape shape, int max_batch);
+  // `max_batch`: the most observations one act() call handles per agent; `max_threads`:
+  // the most threads of the pools act() is given.
+  PolicySet(PolicyShape shape, int max_batch, int max_threads = 1);
 
   const PolicyShape& shape() const { return shape_; }
   const nn::Mlp& actor() const { return actor_; }
@@ -60,14 +62,20 @@ class PolicySet {
   // training; otherwise softmax(logits), the evaluation protocol's noise-free action.
   // kCategorical: explore, a one-hot categorical sample; otherwise the one-hot argmax
   // (temperature unused).
-  void act(const float* obs, int batch, bool explore, float temperature, Rng& rng, float* actions);
+  // With a pool, the batch is split into one slice per thread; the noise is still drawn
+  // from rng in one sequence (agent, sample, action), so the actions do not depend on the
+  // number of threads.
+  void act(const float* obs, int batch, bool explore, float temperature, Rng& rng, float* actions,
+           ThreadPool* pool = nullptr);
 
  private:
   PolicyShape shape_;
   nn::Mlp actor_;
   nn::Params params_;
   uint64_t version_ = 0;
-  nn::MlpWorkspace ws_;
+  int max_batch_ = 0;
+  std::vector<nn::MlpWorkspace> ws_;  // one per slice
+  std::vector<float> noise_;          // [agent][batch][act_dim]: uniforms, then Gumbel noise
 };
 
 }  // namespace cimarl

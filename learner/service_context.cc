@@ -62,10 +62,15 @@ std::string generate_run_id(const config::ExperimentConfig& cfg) {
 
 void block_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
                    float* rows) {
+  block_range_to_rows(block, layout, 0, block.count, rows);
+}
+
+void block_range_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
+                         uint32_t first, uint32_t count, float* rows) {
   const int n = layout.n_agents, o = layout.obs_dim, a = layout.act_dim;
   const int width = layout.row_width();
-  for (uint32_t i = 0; i < block.count; ++i) {
-    float* row = rows + static_cast<size_t>(i) * width;
+  for (uint32_t i = first; i < first + count; ++i) {
+    float* row = rows + static_cast<size_t>(i - first) * width;
     std::copy_n(block.obs._buffer + static_cast<size_t>(i) * n * o, n * o,
                 row + layout.obs_offset());
     std::copy_n(block.actions._buffer + static_cast<size_t>(i) * n * a, n * a,

@@ -41,6 +41,9 @@ std::string generate_run_id(const config::ExperimentConfig& cfg);
 // Wire block (validated) -> `count` rows of the replay layout.
 void block_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
                    float* rows);
+// Transitions [first, first + count) of the block -> `count` rows.
+void block_range_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
+                         uint32_t first, uint32_t count, float* rows);
 // `count` rows -> arrays[first .. first+count) (arrays already sized for them).
 void rows_to_arrays(const float* rows, uint32_t count, const TransitionLayout& layout,
                     uint32_t first, dds::TransitionArrays& arrays);

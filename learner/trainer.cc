@@ -89,7 +89,8 @@ void Trainer::init(const config::ExperimentConfig& cfg) {
                  cfg.network().layers()};
   ps.action_mode = action_mode_for(cfg.algorithm());  // maac: one-hot categorical actions
   worker_ = std::make_unique<RolloutWorker>(std::move(env), ps, cfg.train().gumbel_temperature(),
-                                            Rng::derive(cfg.seed(), kWorkerStream));
+                                            Rng::derive(cfg.seed(), kWorkerStream),
+                                            cfg.rollout().threads());
   algorithm_ = make_algorithm(cfg, layout);
   worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
   replay_ = std::make_unique<ReplayBuffer>(layout, cfg.train().replay_capacity());

@@ -1,5 +1,8 @@
 #include "replay/replay_buffer.h"
 
+#include <sys/mman.h>
+
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -15,20 +18,25 @@ ReplayBuffer::ReplayBuffer(TransitionLayout layout, int64_t capacity)
   if (layout.n_agents <= 0 || layout.obs_dim <= 0 || layout.act_dim <= 0) {
     throw std::invalid_argument("replay layout needs positive agents, obs and action sizes");
   }
-  data_.reset(new float[static_cast<size_t>(capacity) * static_cast<size_t>(width_)]);
+  constexpr size_t kHugePage = size_t{2} << 20;
+  const size_t bytes = static_cast<size_t>(capacity) * static_cast<size_t>(width_) * sizeof(float);
+  const size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, rounded);
+  if (p == nullptr) {
+    throw std::runtime_error("replay: cannot allocate " + std::to_string(rounded >> 20) +
+                             " MiB for " + std::to_string(capacity) + " transitions");
+  }
+  // Advice only: without transparent huge pages the buffer works the same, with more faults.
+  ::madvise(p, rounded, MADV_HUGEPAGE);
+  data_.reset(static_cast<float*>(p));
 }
 
+void ReplayBuffer::Free::operator()(float* p) const { std::free(p); }
+
 void ReplayBuffer::add(const float* rows, int64_t count) {
-  while (count > 0) {
-    const int64_t chunk = std::min(count, capacity_ - next_);
-    std::memcpy(data_.get() + next_ * width_, rows,
-                static_cast<size_t>(chunk) * width_ * sizeof(float));
-    rows += chunk * width_;
-    count -= chunk;
-    next_ = (next_ + chunk) % capacity_;
-    size_ = std::min(capacity_, size_ + chunk);
-    total_added_ += chunk;
-  }
+  append(count, [&](float* dst, int64_t first, int64_t n) {
+    std::memcpy(dst, rows + first * width_, static_cast<size_t>(n) * width_ * sizeof(float));
+  });
 }
 
 void ReplayBuffer::sample_indices(Rng& rng, int count, int64_t* indices) const {

@@ -3,6 +3,7 @@
 // sample allocates.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -25,6 +26,21 @@ class ReplayBuffer {
   // Appends `count` rows (layout().row_width() floats each); the oldest are overwritten.
   void add(const float* rows, int64_t count);
 
+  // Appends `count` rows written in place: write(dst, first, n) fills rows first..first+n-1
+  // of the appended ones into dst (contiguous; called once, or twice when the ring wraps).
+  template <typename Write>
+  void append(int64_t count, Write write) {
+    int64_t done = 0;
+    while (done < count) {
+      const int64_t chunk = std::min(count - done, capacity_ - next_);
+      write(data_.get() + next_ * width_, done, chunk);
+      done += chunk;
+      next_ = (next_ + chunk) % capacity_;
+      size_ = std::min(capacity_, size_ + chunk);
+      total_added_ += chunk;
+    }
+  }
+
   // Draws `count` indices uniformly with replacement from [0, size()).
   void sample_indices(Rng& rng, int count, int64_t* indices) const;
 
@@ -46,7 +62,12 @@ class ReplayBuffer {
   int64_t size_ = 0;
   int64_t next_ = 0;
   int64_t total_added_ = 0;
-  std::unique_ptr<float[]> data_;  // uninitialised: pages are touched as rows arrive
+  struct Free {
+    void operator()(float* p) const;
+  };
+  // Uninitialised, 2 MiB aligned and advised for transparent huge pages: pages are touched
+  // as rows arrive, a few hundred faults per GB instead of a quarter million.
+  std::unique_ptr<float[], Free> data_;
 };
 
 }  // namespace cimarl

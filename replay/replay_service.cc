@@ -167,10 +167,11 @@ void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
     return;
   }
   sequences_.observe(msg.worker_id, msg.sequence_number);
-  const size_t need = static_cast<size_t>(msg.transitions.count) * ctx_.layout.row_width();
-  if (rows_.size() < need) rows_.resize(need);
-  block_to_rows(msg.transitions, ctx_.layout, rows_.data());
-  buffer_.add(rows_.data(), msg.transitions.count);
+  // Straight from the loaned sample into the ring.
+  buffer_.append(msg.transitions.count, [&](float* dst, int64_t first, int64_t n) {
+    block_range_to_rows(msg.transitions, ctx_.layout, static_cast<uint32_t>(first),
+                        static_cast<uint32_t>(n), dst);
+  });
 }
 
 void ReplayService::on_request(const cimarl_msg_SampleRequest& msg) {

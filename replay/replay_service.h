@@ -83,7 +83,6 @@ class ReplayService {
   dds::DropCounter drops_{"replay"};
   dds::SequenceTracker sequences_;
   std::deque<PendingRequest> pending_;
-  std::vector<float> rows_;        // staging for one received batch
   std::vector<float> batch_rows_;  // one served batch, as rows
   std::vector<int64_t> indices_;
   dds::TransitionArrays batch_arrays_;

@@ -1,5 +1,6 @@
 #include "learner/nn/functions.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace cimarl::nn {
@@ -8,32 +9,91 @@ namespace {
 using ConstArrayMap = Eigen::Map<const Eigen::ArrayXXf>;
 using ArrayMap = Eigen::Map<Eigen::ArrayXXf>;
 
-// y = softmax(x) for one column; x and y may be the same memory.
-void softmax_column(const float* x, int dim, float* y) {
-  const Eigen::Map<const Eigen::ArrayXf> in(x, dim);
-  Eigen::Map<Eigen::ArrayXf> out(y, dim);
-  const float max = in.maxCoeff();  // subtracted so that exp never overflows
-  out = (in - max).exp();
-  out *= 1.0f / out.sum();
+// Applies the elementwise Eigen function f to x[0, n) through a 64-byte aligned buffer
+// padded with `pad` to whole packets, so that every value goes through the same vectorised
+// code whatever x's address and n. (On an unaligned map Eigen computes the head up to the
+// first aligned address and the tail with scalar libm calls, whose results differ from the
+// vectorised ones in the last bit: outputs would depend on where a buffer sits, or on how a
+// batch is split across threads.)
+template <typename F>
+void apply_packetwise(float* x, size_t n, float pad, F f) {
+  constexpr size_t kChunk = 256, kPacket = 16;
+  alignas(64) float buf[kChunk];
+  for (size_t c = 0; c < n; c += kChunk) {
+    const size_t m = std::min(kChunk, n - c);
+    const size_t padded = (m + kPacket - 1) / kPacket * kPacket;
+    std::copy_n(x + c, m, buf);
+    std::fill(buf + m, buf + padded, pad);
+    Eigen::Map<Eigen::ArrayXf, Eigen::Aligned64> block(buf, static_cast<Eigen::Index>(padded));
+    f(block);
+    std::copy_n(buf, m, x + c);
+  }
+}
+
+// In place: every column of the dim x batch block y becomes its softmax. The maxima are
+// taken off column by column (so exp never overflows), exp runs vectorised over the whole
+// block, and each column is summed in index order.
+void softmax_in_place(float* y, int dim, int batch) {
+  for (int j = 0; j < batch; ++j) {
+    float* col = y + static_cast<size_t>(j) * dim;
+    const float max = *std::max_element(col, col + dim);
+    for (int k = 0; k < dim; ++k) col[k] -= max;
+  }
+  apply_packetwise(y, static_cast<size_t>(dim) * batch, 0.0f, [](auto& v) { v = v.exp(); });
+  for (int j = 0; j < batch; ++j) {
+    float* col = y + static_cast<size_t>(j) * dim;
+    float sum = 0.0f;
+    for (int k = 0; k < dim; ++k) sum += col[k];
+    const float inv = 1.0f / sum;
+    for (int k = 0; k < dim; ++k) col[k] *= inv;
+  }
 }
 
 }  // namespace
 
 void softmax(const float* x, int dim, int batch, float* y) {
-  for (int j = 0; j < batch; ++j) softmax_column(x + j * dim, dim, y + j * dim);
+  if (x != y) std::copy_n(x, static_cast<size_t>(dim) * batch, y);
+  softmax_in_place(y, dim, batch);
+}
+
+void fill_uniform_open(Rng& rng, int n, float* u) {
+  for (int i = 0; i < n; ++i) u[i] = rng.uniform_open_float();
+}
+
+void uniform_to_gumbel(float* u, int n) {
+  apply_packetwise(u, static_cast<size_t>(n), 0.5f, [](auto& v) { v = -(-v.log()).log(); });
+}
+
+void perturbed_softmax(const float* logits, const float* g, int dim, int batch, float temperature,
+                       float* y) {
+  const size_t n = static_cast<size_t>(dim) * batch;
+  const float inv_temperature = 1.0f / temperature;
+  for (size_t i = 0; i < n; ++i) y[i] = (logits[i] + g[i]) * inv_temperature;
+  softmax_in_place(y, dim, batch);
+}
+
+void one_hot_argmax(const float* z, const float* g, int dim, int batch, float* y) {
+  for (int j = 0; j < batch; ++j) {
+    const size_t col = static_cast<size_t>(j) * dim;
+    int best = 0;
+    float best_value = -INFINITY;
+    for (int k = 0; k < dim; ++k) {
+      const float v = z[col + k] + (g != nullptr ? g[col + k] : 0.0f);
+      if (v > best_value) {
+        best_value = v;
+        best = k;
+      }
+    }
+    for (int k = 0; k < dim; ++k) y[col + k] = k == best ? 1.0f : 0.0f;
+  }
 }
 
 void gumbel_softmax(const float* logits, int dim, int batch, float temperature, Rng& rng,
                     float* y) {
-  const float inv_temperature = 1.0f / temperature;
-  for (int j = 0; j < batch; ++j) {
-    const float* z = logits + j * dim;
-    float* out = y + j * dim;
-    for (int i = 0; i < dim; ++i) {
-      out[i] = (z[i] + static_cast<float>(rng.gumbel())) * inv_temperature;
-    }
-    softmax_column(out, dim, out);
-  }
+  const int n = dim * batch;
+  fill_uniform_open(rng, n, y);
+  uniform_to_gumbel(y, n);
+  perturbed_softmax(logits, y, dim, batch, temperature, y);
 }
 
 void softmax_backward(const float* y, const float* grad_y, int dim, int batch, float temperature,

@@ -9,8 +9,23 @@ namespace cimarl::nn {
 // y = softmax(x) per column.
 void softmax(const float* x, int dim, int batch, float* y);
 
+// n uniform floats in (0, 1) from rng (Rng::uniform_open_float), in order.
+void fill_uniform_open(Rng& rng, int n, float* u);
+
+// In place, u in (0, 1) becomes standard Gumbel noise -log(-log(u)) (vectorised).
+void uniform_to_gumbel(float* u, int n);
+
+// y = softmax((logits + g) / temperature) per column; g may be the same memory as y.
+void perturbed_softmax(const float* logits, const float* g, int dim, int batch, float temperature,
+                       float* y);
+
+// One-hot of the argmax of each column of z + g (g null: of z). With g standard Gumbel
+// noise this is a categorical sample of softmax(z) (the Gumbel-max trick). Ties go to the
+// first index.
+void one_hot_argmax(const float* z, const float* g, int dim, int batch, float* y);
+
 // Soft Gumbel-softmax sample per column: y = softmax((logits + g) / temperature) with
-// g standard Gumbel noise drawn from rng, column after column.
+// g standard Gumbel noise drawn from rng, column after column (dim draws per column).
 void gumbel_softmax(const float* logits, int dim, int batch, float temperature, Rng& rng, float* y);
 
 // Backward of y = softmax(z / temperature) given y and dL/dy: writes dL/dz.

@@ -144,9 +144,13 @@ TEST(GumbelSoftmaxTest, NoiseIsDrawnColumnAfterColumn) {
   Floats y(logits.size());
   gumbel_softmax(logits.data(), dim, batch, temperature, sampler, y.data());
   Doubles z(logits.size());
-  for (size_t i = 0; i < z.size(); ++i) z[i] = logits[i] + static_cast<float>(replay.gumbel());
+  for (size_t i = 0; i < z.size(); ++i) {
+    const double u = replay.uniform_open_float();
+    z[i] = logits[i] - std::log(-std::log(u));
+  }
   const Doubles ref = reference_softmax(z, dim, batch, temperature);
-  for (size_t i = 0; i < y.size(); ++i) EXPECT_NEAR(y[i], ref[i], 1e-6) << i;
+  // float logs of noise up to 16.6 in size: a few 1e-6 absolute.
+  for (size_t i = 0; i < y.size(); ++i) EXPECT_NEAR(y[i], ref[i], 1e-5) << i;
   EXPECT_EQ(sampler.next_u64(), replay.next_u64());  // the same number of draws
 }
 

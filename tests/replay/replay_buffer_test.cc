@@ -1,6 +1,9 @@
 #include "replay/replay_buffer.h"
 
+#include <algorithm>
 #include <set>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -49,6 +52,32 @@ TEST(ReplayBuffer, WrapsAroundKeepingTheNewest) {
   for (int i = 0; i < 10; ++i) held.insert(static_cast<int>(rb.row(i)[0]));
   EXPECT_EQ(*held.begin(), 115);
   EXPECT_EQ(*held.rbegin(), 124);
+}
+
+TEST(ReplayBuffer, AppendWritesInPlaceInTwoPiecesWhenTheRingWraps) {
+  ReplayBuffer rb(kLayout, 10);
+  const auto all = rows_from(0, 13);
+  const size_t width = kLayout.row_width();
+  std::vector<std::pair<int64_t, int64_t>> pieces;
+  auto write = [&](int64_t offset) {
+    return [&, offset](float* dst, int64_t first, int64_t n) {
+      pieces.emplace_back(first, n);
+      std::copy_n(all.data() + (offset + first) * width, n * width, dst);
+    };
+  };
+  rb.append(7, write(0));
+  rb.append(6, write(7));  // 3 rows to the end of the ring, 3 at its start
+  ASSERT_EQ(pieces.size(), 3u);
+  EXPECT_EQ(pieces[1], std::make_pair(int64_t{0}, int64_t{3}));
+  EXPECT_EQ(pieces[2], std::make_pair(int64_t{3}, int64_t{3}));
+  EXPECT_EQ(rb.size(), 10);
+  EXPECT_EQ(rb.total_added(), 13);
+  // Slot k holds transition k (k >= 3) or k + 10 (k < 3), exactly as add() would.
+  for (int k = 0; k < 10; ++k) {
+    const int expected = k < 3 ? k + 10 : k;
+    EXPECT_FLOAT_EQ(rb.row(k)[0], static_cast<float>(expected)) << k;
+    EXPECT_FLOAT_EQ(rb.row(k)[24], expected + 0.024f) << k;
+  }
 }
 
 TEST(ReplayBuffer, SamplesUniformlyWithReplacementFromTheFilledPart) {
