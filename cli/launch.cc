@@ -415,13 +415,17 @@ int Launcher::run() {
   }
   stopping_ = true;
   std::fprintf(stderr, "\n");
-  spdlog::info("launch: {}; stopping workers, then learner and replay",
+  spdlog::info("launch: {}; stopping workers, then learner and replay together",
                reached ? "episodes reached" : "stop requested");
   std::vector<Child*> workers, learner, replay;
   for (Child& c : children_) {
     (c.role == "worker" ? workers : (c.role == "learner" ? learner : replay)).push_back(&c);
   }
   stop_children(workers);
+  // The learner needs nothing more: it writes its final checkpoint while replay drains.
+  for (Child* c : learner) {
+    if (c->running) kill(c->pid, SIGTERM);
+  }
   // Let replay store what the workers published last (bounded).
   const double drain_deadline = monotonic_seconds() + 3.0;
   while (monotonic_seconds() < drain_deadline) {
@@ -432,8 +436,10 @@ int Launcher::run() {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  stop_children(learner);
-  stop_children(replay);
+  // Both at once: the learner's final checkpoint and replay's final snapshot overlap.
+  std::vector<Child*> services = learner;
+  services.insert(services.end(), replay.begin(), replay.end());
+  stop_children(services);  // the learner gets a second SIGTERM: harmless
   take_statuses();
   const nlohmann::json last = write_line(true);
   std::fclose(jsonl);

@@ -1,6 +1,11 @@
 #include "common/checksum.h"
 
 #include <array>
+#include <cstring>
+
+#if defined(__SSE4_2__)
+#include <nmmintrin.h>
+#endif
 
 namespace cimarl {
 namespace {
@@ -15,14 +20,30 @@ std::array<uint32_t, 256> make_table() {
   return t;
 }
 
+// Byte at a time, on the reflected polynomial; `crc` is the running (inverted) register.
+uint32_t crc32c_table(const unsigned char* p, size_t n, uint32_t crc) {
+  static const std::array<uint32_t, 256> table = make_table();
+  for (size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
+  return crc;
+}
+
 }  // namespace
 
 uint32_t crc32c(const void* data, size_t n, uint32_t crc) {
-  static const std::array<uint32_t, 256> table = make_table();
   const auto* p = static_cast<const unsigned char*>(data);
   crc = ~crc;
-  for (size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
-  return ~crc;
+#if defined(__SSE4_2__) && defined(__x86_64__)
+  // The SSE4.2 crc32 instruction computes the same CRC-32C, 8 bytes per instruction
+  // (snapshots of a full replay are half a gigabyte).
+  uint64_t c = crc;
+  for (; n >= 8; n -= 8, p += 8) {
+    uint64_t word;
+    std::memcpy(&word, p, 8);
+    c = _mm_crc32_u64(c, word);
+  }
+  crc = static_cast<uint32_t>(c);
+#endif
+  return ~crc32c_table(p, n, crc);
 }
 
 }  // namespace cimarl

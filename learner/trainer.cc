@@ -236,7 +236,10 @@ void Trainer::save(bool with_replay) {
     throw std::logic_error("checkpoints are taken at episode boundaries only");
   }
   make_dirs(checkpoint_dir(opt_.run_dir));
-  if (with_replay) write_file_atomic(replay_snapshot_path(opt_.run_dir), replay_->serialize());
+  if (with_replay) {
+    write_file_atomic(replay_snapshot_path(opt_.run_dir),
+                      {replay_->serialize_header(), replay_->serialized_rows()});
+  }
   write_checkpoint(checkpoint_path(opt_.run_dir, episodes_), make_checkpoint());
   prune_checkpoints(opt_.run_dir, kKeepCheckpoints);
 }

@@ -65,6 +65,17 @@ struct SnapshotHeader {
 }  // namespace
 
 std::string ReplayBuffer::serialize() const {
+  std::string out = serialize_header();
+  out += serialized_rows();
+  return out;
+}
+
+std::string_view ReplayBuffer::serialized_rows() const {
+  return {reinterpret_cast<const char*>(data_.get()),
+          static_cast<size_t>(size_) * width_ * sizeof(float)};
+}
+
+std::string ReplayBuffer::serialize_header() const {
   SnapshotHeader h{};
   h.magic = kSnapshotMagic;
   h.n_agents = layout_.n_agents;
@@ -78,10 +89,7 @@ std::string ReplayBuffer::serialize() const {
   const size_t body = static_cast<size_t>(size_) * width_ * sizeof(float);
   h.crc = crc32c(data_.get(), body);
   h.header_crc = crc32c(&h, offsetof(SnapshotHeader, header_crc));
-  std::string out(sizeof(h) + body, '\0');
-  std::memcpy(out.data(), &h, sizeof(h));
-  std::memcpy(out.data() + sizeof(h), data_.get(), body);
-  return out;
+  return std::string(reinterpret_cast<const char*>(&h), sizeof(h));
 }
 
 void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) {

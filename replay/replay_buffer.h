@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "common/random.h"
 #include "replay/transition.h"
@@ -53,6 +54,10 @@ class ReplayBuffer {
   // Serialises the contents (layout, counters, rows) with a checksum; restore() verifies
   // the checksum and the layout and throws std::runtime_error naming `origin` otherwise.
   std::string serialize() const;
+  // serialize() in two pieces without copying the rows: the header, then a view of the
+  // stored rows (valid until the buffer changes). header + rows == serialize().
+  std::string serialize_header() const;
+  std::string_view serialized_rows() const;
   void restore(const std::string& bytes, const std::string& origin);
 
  private:

@@ -99,6 +99,7 @@ void ReplayService::restore_snapshot() {
 
 void ReplayService::snapshot() {
   if (options_.run_dir.empty()) return;
+  const double t0 = monotonic_seconds();
   std::string state;
   put_u64(state, sequences_.gaps());
   put_u64(state, sequences_.repeats());
@@ -114,11 +115,13 @@ void ReplayService::snapshot() {
   out += state;
   const uint32_t crc = crc32c(state.data(), state.size());
   out.append(reinterpret_cast<const char*>(&crc), 4);
-  out += buffer_.serialize();
+  out += buffer_.serialize_header();
   make_dirs(options_.run_dir);
-  write_file_atomic(snapshot_path(), out);
+  write_file_atomic(snapshot_path(), {out, buffer_.serialized_rows()});
   ++snapshots_;
   last_snapshot_s_ = monotonic_seconds();
+  spdlog::info("replay: snapshot of {} transitions ({:.1f} MB) in {:.3f} s", buffer_.size(),
+               (out.size() + buffer_.serialized_rows().size()) / 1e6, last_snapshot_s_ - t0);
 }
 
 uint64_t ReplayService::batches_allowed() const {

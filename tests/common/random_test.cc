@@ -1,6 +1,7 @@
 #include "common/random.h"
 
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -65,6 +66,14 @@ TEST(Checksum, Crc32cKnownValue) {
   EXPECT_EQ(crc32c("123456789", 9), 0xE3069283u);
   // Incremental equals one-shot.
   EXPECT_EQ(crc32c("6789", 4, crc32c("12345", 5)), 0xE3069283u);
+  // Long inputs (the word-at-a-time path where the CPU has one) agree with the bytewise
+  // definition, whatever the split and alignment.
+  std::vector<unsigned char> bytes(1000);
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<unsigned char>(i * 131 + 7);
+  uint32_t bytewise = 0;
+  for (unsigned char b : bytes) bytewise = crc32c(&b, 1, bytewise);
+  EXPECT_EQ(crc32c(bytes.data(), bytes.size()), bytewise);
+  EXPECT_EQ(crc32c(bytes.data() + 3, 997, crc32c(bytes.data(), 3)), bytewise);
 }
 
 }  // namespace
