@@ -138,6 +138,7 @@ void Curiosity::assign() {
   std::fill(raw_mean_.begin(), raw_mean_.end(), 0.0);
   std::fill(norm_mean_.begin(), norm_mean_.end(), 0.0);
   std::vector<float> scaled(static_cast<size_t>(n + 1) * batch_);
+  const bool raw_reward = !cfg_.normalized_reward();
   for (int k = 0; k < n; ++k) {
     Slot& s = slots_[k];
     for (int m = 0; m <= n; ++m) {
@@ -153,8 +154,11 @@ void Curiosity::assign() {
       raw_mean_[m] += raw / (static_cast<double>(batch_) * n);
       norm_mean_[m] += norm / (static_cast<double>(batch_) * n);
     }
-    const float* global = scaled.data();
+    // The softmax always sees the normalised individual errors; the reward is made of
+    // normalised or raw errors (curiosity.normalized_reward).
     const float* individual = scaled.data() + batch_;
+    const float* global = raw_reward ? s.errors.data() : scaled.data();
+    const float* individual_reward = raw_reward ? s.errors.data() + batch_ : individual;
     switch (cfg_.assignment()) {
       case config::CuriosityConfig::GCAM:
         gcam(global, individual, n, batch_, k, s.weights.data(), s.r_cur.data());
@@ -168,7 +172,7 @@ void Curiosity::assign() {
       case config::CuriosityConfig::INDIVIDUAL:
         for (int b = 0; b < batch_; ++b) {
           s.weights[b] = 1.0f;
-          s.r_cur[b] = individual[static_cast<size_t>(k) * batch_ + b];
+          s.r_cur[b] = individual_reward[static_cast<size_t>(k) * batch_ + b];
         }
         break;
     }

@@ -106,6 +106,44 @@ TEST(Curiosity, AssignmentModesShareTheGlobalRewardAsSpecified) {
   }
 }
 
+TEST(Curiosity, RawRewardKeepsTheNormalisedSoftmaxButPaysRawErrors) {
+  const TransitionLayout layout{2, 3, 5};
+  const int batch = 16;
+  for (auto mode : {config::CuriosityConfig::GCAM, config::CuriosityConfig::INDIVIDUAL}) {
+    config::CuriosityConfig normalised, raw;
+    normalised.set_assignment(mode);
+    raw.set_assignment(mode);
+    raw.set_normalized_reward(false);
+    Rng init_a(4), init_b(4), data(5);
+    Curiosity a(normalised, layout, batch, init_a), b(raw, layout, batch, init_b);
+    auto b0 = random_batch(layout, batch, data, 0.0f);
+    auto b1 = random_batch(layout, batch, data, 0.0f);
+    const float* batches[2] = {b0.data(), b1.data()};
+    for (Curiosity* c : {&a, &b}) {
+      c->observe(batches);
+      c->compute_errors(0, batches[0]);
+      c->compute_errors(1, batches[1]);
+      c->assign();
+    }
+    // Same models and errors; the normalised reward is the raw one times one constant (the
+    // inverse running std of the model that pays), so the softmax weights are the same.
+    const float c = a.curiosity_reward(0)[0] / b.curiosity_reward(0)[0];
+    EXPECT_GT(std::abs(c - 1.0f), 1e-3f);
+    for (int k = 0; k < batch; ++k) {
+      ASSERT_EQ(a.raw_errors(0, 0)[k], b.raw_errors(0, 0)[k]);
+      const float g = b.raw_errors(0, 0)[k], e0 = b.raw_errors(0, 1)[k];
+      const float r_raw = b.curiosity_reward(0)[k];
+      EXPECT_NEAR(a.curiosity_reward(0)[k], c * r_raw, 1e-5f * (1 + c * r_raw)) << k;
+      if (mode == config::CuriosityConfig::GCAM) {
+        EXPECT_GT(r_raw, 0.0f);
+        EXPECT_LT(r_raw, g);  // P_0 * r_int with 0 < P_0 < 1
+      } else {
+        EXPECT_NEAR(r_raw, e0, 1e-6f * (1 + e0));
+      }
+    }
+  }
+}
+
 TEST(Curiosity, InputNormaliserFreezesAfterTheConfiguredSampleCount) {
   config::CuriosityConfig cfg;
   cfg.set_normalizer_samples(100);  // two rounds of 2 batches x 32 samples reach it
