@@ -1,26 +1,45 @@
 #!/usr/bin/env bash
-# Long learning runs recorded in docs/results.md: MADDPG and CIMADDPG on a scenario,
-# seeds 1-3, 25,000 episodes each (two runs at a time), then the evaluation protocol.
-#   bash bench/learning_runs.sh sparse_spread [episodes]
+# Long learning runs recorded in docs/results.md: each algorithm on a scenario, seeds 1-3,
+# two runs at a time (one update thread each), then the evaluation protocol (1000 greedy
+# episodes) on every run.
+#   bash bench/learning_runs.sh [SCENARIO] [EPISODES] [ALGORITHMS]
+#   e.g. bash bench/learning_runs.sh sparse_spread 100000 "ddpg maddpg maac cimaddpg"
+# Runs go to $CIMARL_RUNS (default runs/)/learning_<scenario>_<episodes>/<algo>_s<seed>;
+# a run whose directory already holds a finished evaluation is not redone.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 scenario=${1:-sparse_spread}
 episodes=${2:-25000}
+algorithms=${3:-maddpg cimaddpg}
+seeds=${SEEDS:-1 2 3}
 bin=$root/build/cli/cimarl
-out=${CIMARL_RUNS:-$root/runs}/learning_$scenario
+[[ -x "$bin" ]] || { echo "no $bin: run deploy/build.sh first" >&2; exit 2; }
+out=${CIMARL_RUNS:-$root/runs}/learning_${scenario}_$episodes
 mkdir -p "$out"
 echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2) x $(nproc)"
-run() {
-  "$bin" train "$root/configs/$1_$scenario.pbtxt" --seed "$2" --episodes "$episodes" \
-    --out "$out/$1_s$2" --no-progress > "$out/$1_s$2.log" 2>&1
-}
-for s in 1 2 3; do
-  echo "command: $bin train configs/{maddpg,cimaddpg}_$scenario.pbtxt --seed $s --episodes $episodes"
-  run maddpg "$s" & run cimaddpg "$s" & wait
+echo "commit: $(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)"
+
+jobs_list=()
+for s in $seeds; do
+  for a in $algorithms; do jobs_list+=("$a $s"); done
 done
-for a in maddpg cimaddpg; do
-  for s in 1 2 3; do
-    printf '%s seed %s: ' "$a" "$s"
-    "$bin" eval "$out/${a}_s$s" --episodes 1000 --json | tail -n 1
+run() {
+  local a=$1 s=$2 dir=$out/$1_s$2
+  [[ -s "$dir.eval.json" ]] && return 0
+  echo "command: $bin train configs/${a}_$scenario.pbtxt --seed $s --episodes $episodes --set train.threads=1 --out $dir"
+  rm -rf "$dir"
+  "$bin" train "$root/configs/${a}_$scenario.pbtxt" --seed "$s" --episodes "$episodes" \
+    --set train.threads=1 --out "$dir" --no-progress >"$dir.log" 2>&1
+  "$bin" eval "$dir" --episodes 1000 --json 2>/dev/null | tail -n 1 >"$dir.eval.json"
+}
+# Two at a time: one per core.
+for ((i = 0; i < ${#jobs_list[@]}; i += 2)); do
+  run ${jobs_list[i]} &
+  if ((i + 1 < ${#jobs_list[@]})); then run ${jobs_list[i + 1]} & fi
+  wait
+done
+for a in $algorithms; do
+  for s in $seeds; do
+    printf '%s seed %s: %s\n' "$a" "$s" "$(cat "$out/${a}_s$s.eval.json")"
   done
 done
