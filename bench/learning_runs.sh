@@ -32,12 +32,17 @@ run() {
     --set train.threads=1 --out "$dir" --no-progress >"$dir.log" 2>&1
   "$bin" eval "$dir" --episodes 1000 --json 2>/dev/null | tail -n 1 >"$dir.eval.json"
 }
-# Two at a time: one per core.
-for ((i = 0; i < ${#jobs_list[@]}; i += 2)); do
-  run ${jobs_list[i]} &
-  if ((i + 1 < ${#jobs_list[@]})); then run ${jobs_list[i + 1]} & fi
-  wait
+# Two at a time (one per core): a new run starts as soon as one ends.
+running=0
+for job in "${jobs_list[@]}"; do
+  # shellcheck disable=SC2086
+  run $job &
+  if ((++running >= 2)); then
+    wait -n || true
+    ((running--))
+  fi
 done
+wait
 for a in $algorithms; do
   for s in $seeds; do
     printf '%s seed %s: %s\n' "$a" "$s" "$(cat "$out/${a}_s$s.eval.json")"
