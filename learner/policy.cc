@@ -49,7 +49,7 @@ void PolicySet::init(Rng& rng) {
 
 void PolicySet::act(const float* obs, int batch, bool explore, float temperature, Rng& rng,
                     float* actions, ThreadPool* pool) {
-  const int n = shape_.n_agents, o = shape_.obs_dim, a = shape_.act_dim;
+  const int n = shape_.n_agents, a = shape_.act_dim;
   if (batch < 1 || batch > max_batch_) {
     throw std::invalid_argument("PolicySet::act: batch " + std::to_string(batch) + " outside 1.." +
                                 std::to_string(max_batch_));
@@ -58,31 +58,36 @@ void PolicySet::act(const float* obs, int batch, bool explore, float temperature
   const int per_slice = slice_size(batch, std::min(threads, static_cast<int>(ws_.size())));
   const int slices = (batch + per_slice - 1) / per_slice;
   if (explore) nn::fill_uniform_open(rng, n * batch * a, noise_.data());
-  auto act_slice = [&](int s) {
-    const int begin = s * per_slice;
-    const int count = std::min(per_slice, batch - begin);
-    if (count <= 0) return;
-    nn::MlpWorkspace& ws = ws_[s];
-    for (int i = 0; i < n; ++i) {
-      const size_t first = static_cast<size_t>(i) * batch + begin;
-      actor_.forward(params(i), obs + first * o, count, ws);
-      const float* z = ws.output().data();
-      float* y = actions + first * a;
-      float* g = explore ? noise_.data() + first * a : nullptr;
-      if (g != nullptr) nn::uniform_to_gumbel(g, count * a);
-      if (shape_.action_mode == ActionMode::kCategorical) {
-        nn::one_hot_argmax(z, g, a, count, y);
-      } else if (g != nullptr) {
-        nn::perturbed_softmax(z, g, a, count, temperature, y);
-      } else {
-        nn::softmax(z, a, count, y);
-      }
-    }
-  };
+  // One pointer and `this`: small enough for std::function to hold without allocating.
+  const SliceJob job{obs, actions, batch, per_slice, explore, temperature};
+  auto task = [this, &job](int s) { act_slice(job, s); };
   if (slices > 1) {
-    pool->run(slices, act_slice);
+    pool->run(slices, task);
   } else {
-    act_slice(0);
+    task(0);
+  }
+}
+
+void PolicySet::act_slice(const SliceJob& job, int s) {
+  const int n = shape_.n_agents, o = shape_.obs_dim, a = shape_.act_dim;
+  const int begin = s * job.per_slice;
+  const int count = std::min(job.per_slice, job.batch - begin);
+  if (count <= 0) return;
+  nn::MlpWorkspace& ws = ws_[s];
+  for (int i = 0; i < n; ++i) {
+    const size_t first = static_cast<size_t>(i) * job.batch + begin;
+    actor_.forward(params(i), job.obs + first * o, count, ws);
+    const float* z = ws.output().data();
+    float* y = job.actions + first * a;
+    float* g = job.explore ? noise_.data() + first * a : nullptr;
+    if (g != nullptr) nn::uniform_to_gumbel(g, count * a);
+    if (shape_.action_mode == ActionMode::kCategorical) {
+      nn::one_hot_argmax(z, g, a, count, y);
+    } else if (g != nullptr) {
+      nn::perturbed_softmax(z, g, a, count, job.temperature, y);
+    } else {
+      nn::softmax(z, a, count, y);
+    }
   }
 }
 

@@ -69,6 +69,17 @@ class PolicySet {
            ThreadPool* pool = nullptr);
 
  private:
+  struct SliceJob {
+    const float* obs;
+    float* actions;
+    int batch;
+    int per_slice;
+    bool explore;
+    float temperature;
+  };
+  // Acts for samples [s * per_slice, ...) of every agent with workspace s.
+  void act_slice(const SliceJob& job, int s);
+
   PolicyShape shape_;
   nn::Mlp actor_;
   nn::Params params_;

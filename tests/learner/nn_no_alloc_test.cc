@@ -1,10 +1,4 @@
-// The hot path does not allocate: malloc is interposed for this test binary and counts
-// calls while a test asks it to.
-#include <malloc.h>
-
-#include <atomic>
-#include <cstddef>
-#include <functional>
+// The hot path does not allocate (tests/support/count_allocations.h counts).
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -13,31 +7,12 @@
 #include "learner/nn/functions.h"
 #include "learner/nn/mlp.h"
 #include "learner/nn/optim.h"
-
-extern "C" void* __libc_malloc(size_t size);  // glibc's allocator behind the interposer
-
-namespace {
-std::atomic<bool> counting{false};
-std::atomic<long> allocations{0};
-}  // namespace
-
-// Replaces malloc for the whole process (glibc allows replacing it alone when the
-// replacement hands out glibc's own blocks, so free/realloc stay consistent).
-extern "C" void* malloc(size_t size) {
-  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
-  return __libc_malloc(size);
-}
+#include "tests/support/count_allocations.h"
 
 namespace cimarl::nn {
 namespace {
 
-long allocations_during(const std::function<void()>& fn) {
-  allocations = 0;
-  counting = true;
-  fn();
-  counting = false;
-  return allocations.load();
-}
+using cimarl::test_support::allocations_during;
 
 TEST(NoAllocationTest, InterposerCountsAllocations) {
   EXPECT_GT(allocations_during([] { delete[] new std::vector<float>[ 3 ]; }), 0);
