@@ -164,6 +164,8 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
   require(c.rnd_output() > 0, origin, "curiosity.rnd_output", c.rnd_output(), "must be > 0");
   require(c.rnd_lr() > 0, origin, "curiosity.rnd_lr", c.rnd_lr(), "must be > 0");
   require(c.obs_clip() > 0, origin, "curiosity.obs_clip", c.obs_clip(), "must be > 0");
+  require(c.beta_decay_rounds() >= 0, origin, "curiosity.beta_decay_rounds", c.beta_decay_rounds(),
+          "must be >= 0");
   const auto& r = cfg.rollout();
   require(r.envs() > 0, origin, "rollout.envs", r.envs(), "must be > 0");
   require(r.threads() > 0 && r.threads() <= r.envs(), origin, "rollout.threads", r.threads(),

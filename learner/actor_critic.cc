@@ -38,7 +38,8 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
       grad_clip_(cfg.train().grad_clip()),
       actor_reg_(cfg.train().actor_reg()),
       temperature_(cfg.train().gumbel_temperature()),
-      beta_(cfg.curiosity().beta()) {
+      beta_(cfg.curiosity().beta()),
+      beta_decay_rounds_(cfg.curiosity().beta_decay_rounds()) {
   const bool curious = cfg.algorithm() == "cimaddpg" || cfg.curiosity().enabled();
   if (curious && scope_ == CriticScope::kLocal) {
     throw std::invalid_argument("curiosity needs centralized critics; algorithm 'ddpg' has none");
@@ -192,10 +193,11 @@ void ActorCritic::update_agent(int i, const float* rows) {
   critic_net_.backward(ag.ex.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.critic_ws,
                        nullptr, ag.grad_input.data());
   ag.grad_actions = ag.grad_input.block(action_row(i), 0, a, batch_);
-  if (dual_critic_) {
+  const float beta = current_beta();
+  if (dual_critic_ && beta != 0.0f) {
     critic_net_.forward(ag.in.params.data(), ag.critic_input.data(), batch_, ag.critic_in_ws);
-    for (int b = 0; b < batch_; ++b) q_sum += beta_ * ag.critic_in_ws.output().data()[b];
-    std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale * beta_);
+    for (int b = 0; b < batch_; ++b) q_sum += beta * ag.critic_in_ws.output().data()[b];
+    std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale * beta);
     critic_net_.backward(ag.in.params.data(), ag.critic_input.data(), ag.grad_q.data(),
                          ag.critic_in_ws, nullptr, ag.grad_input2.data());
     ag.grad_actions += ag.grad_input2.block(action_row(i), 0, a, batch_);
@@ -209,6 +211,12 @@ void ActorCritic::update_agent(int i, const float* rows) {
   actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, grad_clip_);
   ag.q_mean = q_sum / batch_;
   ag.actor_loss = -ag.q_mean + actor_reg_ * logit_map.squaredNorm() / (batch_ * a);
+}
+
+float ActorCritic::current_beta() const {
+  if (beta_decay_rounds_ <= 0) return beta_;
+  const double left = 1.0 - static_cast<double>(updates_) / static_cast<double>(beta_decay_rounds_);
+  return static_cast<float>(beta_ * std::max(0.0, left));
 }
 
 void ActorCritic::refresh_metrics() {

@@ -36,6 +36,9 @@ class ActorCritic final : public Algorithm {
   const PolicySet& policy() const override { return actors_.policy(); }
   void update_round(const float* const* batches) override;
   int64_t updates() const override { return updates_; }
+  // The weight of Q_in in the next actor update (curiosity.beta, annealed by
+  // curiosity.beta_decay_rounds).
+  float current_beta() const;
   const std::vector<Metric>& metrics() const override { return metrics_; }
   void save(proto::LearnerState* out) const override;
   void load(const proto::LearnerState& in) override;
@@ -72,6 +75,7 @@ class ActorCritic final : public Algorithm {
   CriticScope scope_;
   int batch_;
   float gamma_, tau_, grad_clip_, actor_reg_, temperature_, beta_;
+  int64_t beta_decay_rounds_ = 0;
   bool dual_critic_;
   int critic_in_;
   nn::Mlp critic_net_;

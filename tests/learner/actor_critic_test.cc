@@ -132,5 +132,25 @@ TEST(ActorCritic, UpdatesAreDeterministicAndThreadCountDoesNotMatter) {
   }
 }
 
+TEST(ActorCritic, BetaDecaysLinearlyToZeroOverTheConfiguredRounds) {
+  auto cfg = cfg_for("cimaddpg");
+  cfg.mutable_curiosity()->set_beta(0.8f);
+  ActorCritic constant(cfg, kLayout);
+  cfg.mutable_curiosity()->set_beta_decay_rounds(4);
+  ActorCritic decaying(cfg, kLayout);
+  Rng rng(3);
+  const float expected[] = {0.8f, 0.6f, 0.4f, 0.2f, 0.0f, 0.0f};
+  for (int round = 0; round < 6; ++round) {
+    EXPECT_FLOAT_EQ(decaying.current_beta(), expected[round]) << round;
+    EXPECT_FLOAT_EQ(constant.current_beta(), 0.8f);
+    std::vector<std::vector<float>> b = {batch(64, rng), batch(64, rng), batch(64, rng)};
+    const float* p[3] = {b[0].data(), b[1].data(), b[2].data()};
+    decaying.update_round(p);
+    constant.update_round(p);
+  }
+  // Once beta is 0 the actors follow Q_ex only: they differ from the constant-beta ones.
+  EXPECT_NE(decaying.policy().block(), constant.policy().block());
+}
+
 }  // namespace
 }  // namespace cimarl
