@@ -4,6 +4,8 @@
 # sample size (100 simple_spread transitions = 50500 bytes of payload).
 #   bench/dds_vs_ddsperf.sh [BUILD_DIR] [SECONDS]
 set -euo pipefail
+# shellcheck source=bench/ddsperf_pair.sh
+source "$(dirname "$0")/ddsperf_pair.sh"
 
 build_dir=${1:-build-dds}
 seconds=${2:-5}
@@ -30,21 +32,7 @@ echo "$bench_line"
 bench_rate=$(sed -n 's/.* batches\/s=\([0-9.]*\).*/\1/p' <<<"$bench_line")
 
 echo
-pub_cmd="CYCLONEDDS_URI=file://$config timeout $((seconds + 15)) ddsperf -i 211 -k all -D $((seconds + 2)) pub size $size"
-sub_cmd="CYCLONEDDS_URI=file://$config timeout $((seconds + 15)) ddsperf -i 211 -k all -D $((seconds + 1)) sub"
-echo "\$ $pub_cmd &"
-echo "\$ $sub_cmd"
-CYCLONEDDS_URI="file://$config" timeout $((seconds + 15)) ddsperf -i 211 -k all -D $((seconds + 2)) \
-  pub size "$size" >"$work/pub.out" 2>&1 &
-pub_pid=$!
-CYCLONEDDS_URI="file://$config" timeout $((seconds + 15)) ddsperf -i 211 -k all -D $((seconds + 1)) \
-  sub >"$work/sub.out" 2>&1 || true
-wait "$pub_pid" || true
-# Per-second lines: "... size 50500 total N lost L delta D lost L rate R kS/s ..."; skip the
-# first second (discovery and start-up), average the rest.
-ddsperf_rate=$(awk '/size '"$size"' total/ { for (i = 1; i <= NF; ++i) if ($i == "rate") r = $(i + 1);
-                 if (++n > 1) { sum += r; ++m } } END { if (m) printf "%.0f", sum / m * 1000; else print 0 }' \
-  "$work/sub.out")
+run_ddsperf_pair "$config" 211 "$seconds" "$size" "$work"
 grep "size $size total" "$work/sub.out" | sed 's/^/  ddsperf sub: /'
 echo "ddsperf: samples/s=$ddsperf_rate (mean of per-second rates after the first)"
 

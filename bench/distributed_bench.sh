@@ -8,6 +8,8 @@
 # 3. end to end: `cimarl launch --workers 1` vs `cimarl train`, episodes/s and greedy eval;
 #    the learner's time waiting for batches comes from launch's status.jsonl
 set -euo pipefail
+# shellcheck source=bench/ddsperf_pair.sh
+source "$(dirname "$0")/ddsperf_pair.sh"
 
 build=${1:-build-sys}
 episodes=${2:-3000}
@@ -54,17 +56,7 @@ for setting in "1 1" "8 1" "64 1" "64 2"; do
   echo "envs=$envs threads=$threads: stored, gaps = $stored -> $(awk -v s="${stored%% *}" -v t="$seconds" 'BEGIN{printf "%.0f", s/t}') transitions/s;" \
        "CPU worker $(cpu_share "$work/worker$tag.time"), replay $(cpu_share "$work/replay$tag.time") cores"
 done
-pub_cmd="CYCLONEDDS_URI=file://$lo timeout 20 ddsperf -i 215 -k all -D 7 pub size $size"
-sub_cmd="CYCLONEDDS_URI=file://$lo timeout 20 ddsperf -i 215 -k all -D 6 sub"
-echo "\$ $pub_cmd &"; echo "\$ $sub_cmd"
-{ time CYCLONEDDS_URI="file://$lo" timeout 20 ddsperf -i 215 -k all -D 7 pub size "$size" >"$work/pub.out" 2>&1; } \
-  2>"$work/pub.time" &
-pub_pid=$!
-{ time CYCLONEDDS_URI="file://$lo" timeout 20 ddsperf -i 215 -k all -D 6 sub >"$work/sub.out" 2>&1; } \
-  2>"$work/sub.time" || true
-wait "$pub_pid" || true
-ddsperf_rate=$(awk '/size '"$size"' total/ { for (i = 1; i <= NF; ++i) if ($i == "rate") r = $(i + 1);
-                 if (++n > 1) { sum += r; ++m } } END { if (m) printf "%.0f", sum / m * 1000; else print 0 }' "$work/sub.out")
+run_ddsperf_pair "$lo" 215 5 "$size" "$work"
 echo "ddsperf: $ddsperf_rate samples/s of $size bytes = $((ddsperf_rate * 100)) transitions/s;" \
      "CPU pub $(cpu_share "$work/pub.time"), sub $(cpu_share "$work/sub.time") cores"
 echo "acting alone (one thread, the worker's ceiling before env, packing and transport):"

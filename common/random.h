@@ -65,8 +65,6 @@ class Rng {
     const double u2 = uniform();
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
-  // Standard Gumbel: -log(-log(U)).
-  double gumbel() { return -std::log(-std::log(uniform_open())); }
 
   // The full state, for checkpoints.
   void get_state(uint64_t out[4]) const {
