@@ -30,11 +30,7 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
       status_(ctx, participant, "worker", options.worker_id),
       waitset_(participant),
       drops_("worker " + std::to_string(options.worker_id)) {
-  sim::EnvOptions eo;
-  eo.scenario = ctx_.cfg.scenario();
-  eo.num_envs = ctx_.cfg.rollout().envs();
-  eo.threads = ctx_.cfg.rollout().threads();
-  eo.seed = ctx_.cfg.seed();
+  sim::EnvOptions eo = sim::env_options(ctx_.cfg);
   // Worker 0's first incarnation draws the episodes of the single-process trainer.
   eo.stream_base = 1000ull * options_.worker_id + 1000000ull * options_.incarnation;
   PolicyShape ps{ctx_.layout.n_agents, ctx_.layout.obs_dim, ctx_.layout.act_dim,

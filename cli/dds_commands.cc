@@ -14,6 +14,7 @@
 #include "actor/rollout_service.h"
 #include "cli/commands.h"
 #include "cli/launch.h"
+#include "sim/env.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
 #include "common/dds/dds_config.h"
@@ -116,6 +117,7 @@ void run_role(const RoleArgs& a, Role role, CommandContext& ctx) {
   if (a.domain >= 0) cfg.mutable_dds()->set_domain(a.domain);
   if (!a.dds_config.empty()) cfg.mutable_dds()->set_config_file(a.dds_config);
   validate(cfg, a.config);
+  sim::check_env(cfg, a.config);
   const ServiceContext service = make_service_context(cfg);
   dds::ParticipantOptions po;
   po.domain_id = cfg.dds().domain();

@@ -489,6 +489,7 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
   if (!a.run_id.empty()) cfg.mutable_dds()->set_run_id(a.run_id);
   if (cfg.dds().run_id().empty()) cfg.mutable_dds()->set_run_id(generate_run_id(cfg));
   validate(cfg, a.config);
+  sim::check_env(cfg, a.config);
   if (a.workers < 1 || a.workers + 3 > a.max_participants) {
     throw std::invalid_argument("--workers must be in 1.." +
                                 std::to_string(a.max_participants - 3) + " (--max-participants " +

@@ -66,7 +66,7 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
     apply_overrides(cfg, a.sets);
     if (a.episodes >= 0) cfg.mutable_train()->set_episodes(a.episodes);
     validate(cfg, used);
-    sim::check_scenario(cfg.scenario(), used);
+    sim::check_env(cfg, used);
     opt.run_dir = a.resume;
     spdlog::info("resuming {} from {}", a.resume, used);
     trainer = std::make_unique<Trainer>(ckpt, cfg, opt);
@@ -77,7 +77,7 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
     if (a.seed >= 0) cfg.set_seed(static_cast<uint64_t>(a.seed));
     if (a.episodes >= 0) cfg.mutable_train()->set_episodes(a.episodes);
     validate(cfg, a.config);
-    sim::check_scenario(cfg.scenario(), a.config);
+    sim::check_env(cfg, a.config);
     opt.run_dir = a.out.empty() ? default_run_dir(cfg) : a.out;
     spdlog::info("training {} on {} (seed {}) for {} episodes into {}", cfg.algorithm(),
                  cfg.scenario(), cfg.seed(), cfg.train().episodes(), opt.run_dir);

@@ -35,8 +35,8 @@ void mean_std(const std::vector<double>& v, double* mean, double* std) {
 EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& policy_block,
                     int episodes, uint64_t seed) {
   if (episodes <= 0) throw std::invalid_argument("--episodes must be > 0");
-  sim::EnvOptions eo;
-  eo.scenario = cfg.scenario();
+  sim::EnvOptions eo = sim::env_options(cfg);
+  eo.threads = 1;
   eo.num_envs = std::min(episodes, 100);
   eo.seed = seed;
   eo.stream_base = kEvalStreamBase;

@@ -77,12 +77,7 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
 
 void Trainer::init(const config::ExperimentConfig& cfg) {
   cfg_ = cfg;
-  sim::EnvOptions eo;
-  eo.scenario = cfg.scenario();
-  eo.num_envs = cfg.rollout().envs();
-  eo.seed = cfg.seed();
-  eo.threads = cfg.rollout().threads();
-  auto env = sim::make_env(eo);
+  auto env = sim::make_env(sim::env_options(cfg));
   const sim::EnvSpec spec = env->spec();
   const TransitionLayout layout{spec.n_agents, spec.obs_dim, spec.act_dim};
   PolicyShape ps{spec.n_agents, spec.obs_dim, spec.act_dim, cfg.network().hidden(),

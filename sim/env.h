@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "common/proto/config.pb.h"
 #include "common/random.h"
 
 namespace cimarl::sim {
@@ -70,7 +71,14 @@ struct EnvOptions {
   uint64_t seed = 1;         // run seed; env k uses Rng::derive(seed, stream_base + k)
   uint64_t stream_base = 0;  // distinct per worker so workers draw different episodes
   int threads = 1;           // threads stepping the batch
+  std::string reward_variant;  // env.reward_variant (empty: the scenario's default)
+  std::string fidelity = "planar";  // env.fidelity (TurtleBot3 world)
 };
+
+// The options an experiment's config gives: scenario, env section, rollout.envs and
+// rollout.threads, seed; stream_base 0. Callers change what differs (num_envs, seed,
+// stream_base) afterwards.
+EnvOptions env_options(const config::ExperimentConfig& cfg);
 
 // Makes the batch for `options.scenario`; throws std::invalid_argument naming the
 // scenario and the known ones when it is unknown.
@@ -82,5 +90,10 @@ std::vector<std::string> scenario_names();
 // Throws std::invalid_argument "<origin>: field scenario = '<name>': unknown scenario
 // (known: ...)" unless make_env knows `name`.
 void check_scenario(const std::string& name, const std::string& origin);
+
+// check_scenario, then the env section for that scenario (reward variant, fidelity):
+// throws std::invalid_argument "<origin>: field env.<name> = '<value>': ..." when the
+// scenario does not know a value.
+void check_env(const config::ExperimentConfig& cfg, const std::string& origin);
 
 }  // namespace cimarl::sim

@@ -9,12 +9,32 @@
 
 namespace cimarl::sim {
 
+EnvOptions env_options(const config::ExperimentConfig& cfg) {
+  EnvOptions options;
+  options.scenario = cfg.scenario();
+  options.num_envs = cfg.rollout().envs();
+  options.seed = cfg.seed();
+  options.threads = cfg.rollout().threads();
+  options.reward_variant = cfg.env().reward_variant();
+  options.fidelity = cfg.env().fidelity();
+  return options;
+}
+
 std::unique_ptr<VectorEnv> make_env(const EnvOptions& options) {
-  return std::make_unique<particle::ParticleEnv>(particle::make_scenario(options.scenario),
-                                                 options);
+  return std::make_unique<particle::ParticleEnv>(
+      particle::make_scenario(options.scenario, options.reward_variant), options);
 }
 
 std::vector<std::string> scenario_names() { return particle::particle_scenario_names(); }
+
+void check_env(const config::ExperimentConfig& cfg, const std::string& origin) {
+  check_scenario(cfg.scenario(), origin);
+  try {
+    particle::make_scenario(cfg.scenario(), cfg.env().reward_variant());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(origin + ": " + e.what());
+  }
+}
 
 void check_scenario(const std::string& name, const std::string& origin) {
   const auto names = scenario_names();

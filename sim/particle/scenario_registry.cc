@@ -4,13 +4,14 @@
 
 namespace cimarl::sim::particle {
 
-// One line per scenario; scenarios/<name>.cc defines make_<name>_scenario().
+// One line per scenario; scenarios/<name>.cc defines make_<name>_scenario(variant), which
+// throws std::invalid_argument naming env.reward_variant for a variant it does not know.
 #define CIMARL_PARTICLE_SCENARIOS(X) \
   X(simple_spread)                   \
   X(sparse_spread)                   \
   X(sparse_domain)
 
-#define CIMARL_DECLARE_SCENARIO(name) std::unique_ptr<Scenario> make_##name##_scenario();
+#define CIMARL_DECLARE_SCENARIO(name) std::unique_ptr<Scenario> make_##name##_scenario(const std::string& variant);
 CIMARL_PARTICLE_SCENARIOS(CIMARL_DECLARE_SCENARIO)
 #undef CIMARL_DECLARE_SCENARIO
 
@@ -18,7 +19,7 @@ namespace {
 
 struct ScenarioEntry {
   const char* name;
-  std::unique_ptr<Scenario> (*make)();
+  std::unique_ptr<Scenario> (*make)(const std::string& variant);
 };
 
 #define CIMARL_SCENARIO_ENTRY(name) ScenarioEntry{#name, &make_##name##_scenario},
@@ -33,10 +34,10 @@ std::vector<std::string> particle_scenario_names() {
   return names;
 }
 
-std::unique_ptr<Scenario> make_scenario(const std::string& name) {
+std::unique_ptr<Scenario> make_scenario(const std::string& name, const std::string& variant) {
   std::string known;
   for (const ScenarioEntry& entry : kScenarios) {
-    if (name == entry.name) return entry.make();
+    if (name == entry.name) return entry.make(variant);
     known += known.empty() ? entry.name : std::string(", ") + entry.name;
   }
   throw std::invalid_argument("unknown scenario '" + name + "' (known: " + known + ")");

@@ -11,7 +11,9 @@ namespace cimarl::sim::particle {
 
 std::vector<std::string> particle_scenario_names();
 
-// The scenario `name`; throws std::invalid_argument naming it and the known ones.
-std::unique_ptr<Scenario> make_scenario(const std::string& name);
+// The scenario `name` with reward variant `variant` (empty: the scenario's first, `team`
+// for the sparse tasks); throws std::invalid_argument naming the unknown name or variant
+// and the known ones.
+std::unique_ptr<Scenario> make_scenario(const std::string& name, const std::string& variant = "");
 
 }  // namespace cimarl::sim::particle

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "sim/particle/observation.h"
 
@@ -131,7 +133,11 @@ std::unique_ptr<Scenario> make_simple_spread_scenario(const SimpleSpreadOptions&
   return std::make_unique<SimpleSpreadScenario>(options);
 }
 
-std::unique_ptr<Scenario> make_simple_spread_scenario() {
+std::unique_ptr<Scenario> make_simple_spread_scenario(const std::string& variant) {
+  if (!variant.empty()) {
+    throw std::invalid_argument("field env.reward_variant = '" + variant +
+                                "': simple_spread has only its dense reward (leave it empty)");
+  }
   return make_simple_spread_scenario(SimpleSpreadOptions{});
 }
 

@@ -1,9 +1,14 @@
 // sparse_domain (paper Table II): 4 agents of radius 0.1 must pair up inside 2 target
-// areas of radius 0.25; +1 per occupied area (two or more agents inside), +0.1 per
-// half-occupied area (exactly one), -1 per agent pair closer than 0.2; episodes of 45.
+// areas of radius 0.25; episodes of 45. Reward variants (env.reward_variant):
+//   team        shared: +1 per occupied area (two or more agents inside), +0.1 per
+//               half-occupied area (exactly one), -1 per agent pair closer than 0.2
+//   individual  agent i: +1 while inside an occupied area, +0.1 while alone inside an
+//               area, -1 for each other agent closer than 0.2
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "sim/particle/observation.h"
 #include "sim/particle/scenario.h"
@@ -21,7 +26,7 @@ constexpr double kMinAreaSeparation = 0.8;
 
 class SparseDomainScenario final : public Scenario {
  public:
-  SparseDomainScenario() {
+  explicit SparseDomainScenario(bool individual) : individual_(individual) {
     layout_.name = "sparse_domain";
     layout_.n_agents = kAgents;
     layout_.n_landmarks = kAreas;
@@ -61,6 +66,10 @@ class SparseDomainScenario final : public Scenario {
   }
 
   void reward(const WorldState& state, int begin, int end, double* reward) const override {
+    if (individual_) {
+      individual_reward(state, begin, end, reward);
+      return;
+    }
     const size_t m = static_cast<size_t>(state.num_envs);
     const double* px = state.agent_px.data();
     const double* py = state.agent_py.data();
@@ -110,13 +119,50 @@ class SparseDomainScenario final : public Scenario {
   }
 
  private:
+  static void individual_reward(const WorldState& state, int begin, int end, double* reward) {
+    const size_t m = static_cast<size_t>(state.num_envs);
+    const double* px = state.agent_px.data();
+    const double* py = state.agent_py.data();
+    const double* lx = state.landmark_px.data();
+    const double* ly = state.landmark_py.data();
+    for (size_t e = static_cast<size_t>(begin); e < static_cast<size_t>(end); ++e) {
+      bool in[kAreas][kAgents];
+      int inside[kAreas] = {};
+      for (int k = 0; k < kAreas; ++k) {
+        for (int a = 0; a < kAgents; ++a) {
+          const double dx = px[a * m + e] - lx[k * m + e];
+          const double dy = py[a * m + e] - ly[k * m + e];
+          in[k][a] = std::sqrt(dx * dx + dy * dy) < kAreaRadius;
+          inside[k] += in[k][a] ? 1 : 0;
+        }
+      }
+      for (int a = 0; a < kAgents; ++a) {
+        double r = 0.0;
+        for (int k = 0; k < kAreas; ++k) {
+          if (in[k][a]) r += inside[k] >= 2 ? 1.0 : 0.1;
+        }
+        for (int b = 0; b < kAgents; ++b) {
+          if (b == a) continue;
+          const double dx = px[a * m + e] - px[b * m + e];
+          const double dy = py[a * m + e] - py[b * m + e];
+          r -= std::sqrt(dx * dx + dy * dy) < 2 * kAgentSize ? 1.0 : 0.0;
+        }
+        reward[a * m + e] = r;
+      }
+    }
+  }
+
   ScenarioLayout layout_;
+  bool individual_;
 };
 
 }  // namespace
 
-std::unique_ptr<Scenario> make_sparse_domain_scenario() {
-  return std::make_unique<SparseDomainScenario>();
+std::unique_ptr<Scenario> make_sparse_domain_scenario(const std::string& variant) {
+  if (variant.empty() || variant == "team") return std::make_unique<SparseDomainScenario>(false);
+  if (variant == "individual") return std::make_unique<SparseDomainScenario>(true);
+  throw std::invalid_argument("field env.reward_variant = '" + variant +
+                              "': unknown for sparse_domain (known: team, individual)");
 }
 
 }  // namespace cimarl::sim::particle
