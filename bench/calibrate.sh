@@ -20,7 +20,7 @@ seeds=${SEEDS:-100}
 for s in $seeds; do
   ((s >= 100)) || { echo "calibrate.sh: seed $s is not a tuning seed (100 and up)" >&2; exit 2; }
 done
-bin=$root/build/cli/cimarl
+bin=${CIMARL_BIN:-$root/build/cli/cimarl}  # a frozen copy keeps long runs off a rebuild
 [[ -x "$bin" ]] || { echo "no $bin: run deploy/build.sh first" >&2; exit 2; }
 out=${CIMARL_RUNS:-$root/runs}/calibrate_$scenario
 mkdir -p "$out"

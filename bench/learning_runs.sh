@@ -12,7 +12,7 @@ scenario=${1:-sparse_spread}
 episodes=${2:-25000}
 algorithms=${3:-maddpg cimaddpg}
 seeds=${SEEDS:-1 2 3}
-bin=$root/build/cli/cimarl
+bin=${CIMARL_BIN:-$root/build/cli/cimarl}  # a frozen copy keeps long runs off a rebuild
 [[ -x "$bin" ]] || { echo "no $bin: run deploy/build.sh first" >&2; exit 2; }
 out=${CIMARL_RUNS:-$root/runs}/learning_${scenario}_$episodes
 mkdir -p "$out"

@@ -48,7 +48,7 @@ double mlp_flops(int in, int hidden, int layers, int out, int batch) {
 double round_flops(const config::ExperimentConfig& cfg, const sim::EnvSpec& spec) {
   const int n = spec.n_agents, o = spec.obs_dim, a = spec.act_dim, b = cfg.train().batch_size();
   const int h = cfg.network().hidden(), l = cfg.network().layers();
-  if (cfg.algorithm() == "maac") {
+  if (cfg.algorithm() == "maac" || cfg.algorithm() == "cimaac") {
     // Maac::update_round: one attention-critic pass of all agents costs, per agent, the
     // state-action and state encoders, key/selector/value extractors (H x H each), the
     // head (2H -> H -> A) and the attention dot products and weighted sums over the N - 1

@@ -176,8 +176,9 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
   require(d.transitions_per_message() > 0, origin, "dds.transitions_per_message",
           d.transitions_per_message(), "must be > 0");
   const std::string& a = cfg.algorithm();
-  require(a == "ddpg" || a == "maddpg" || a == "cimaddpg" || a == "maac", origin, "algorithm",
-          "'" + a + "'", "unknown algorithm (known: ddpg, maddpg, cimaddpg, maac)");
+  require(a == "ddpg" || a == "maddpg" || a == "cimaddpg" || a == "maac" || a == "cimaac", origin,
+          "algorithm", "'" + a + "'",
+          "unknown algorithm (known: ddpg, maddpg, cimaddpg, maac, cimaac)");
 }
 
 std::string to_text(const config::ExperimentConfig& cfg) {

@@ -52,6 +52,9 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
 
   const uint64_t seed = cfg.seed();
   Rng init = Rng::derive(seed, 0x1001);
+  // Intrinsic critics draw from their own stream, so that actors and extrinsic critics
+  // start the same with or without curiosity (CIMADDPG with beta 0 is then MADDPG).
+  Rng init_in = Rng::derive(seed, 0x1002);
   actors_ = ActorSet(PolicyShape{n, o, a, hidden, layers}, cfg.train().actor_lr(), init);
 
   nn::AdamOptions critic_opt;
@@ -64,7 +67,7 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
     for (Critic* c : {&ag.ex, &ag.in}) {
       if (c == &ag.in && !dual_critic_) break;
       c->params.resize(cp);
-      critic_net_.init(c->params.data(), init);
+      critic_net_.init(c->params.data(), c == &ag.in ? init_in : init);
       c->target = c->params;
       c->grad.assign(cp, 0.0f);
       c->adam = nn::Adam(cp, critic_opt);
@@ -106,9 +109,7 @@ int ActorCritic::action_row(int j) const {
 void ActorCritic::update_round(const float* const* batches) {
   const int n = layout_.n_agents;
   if (curiosity_) {
-    curiosity_->observe(batches);
-    pool_->run(n, [&](int i) { curiosity_->compute_errors(i, batches[i]); });
-    curiosity_->assign();
+    curiosity_->compute(batches, *pool_);
   }
   pool_->run(n, [&](int i) { update_agent(i, batches[i]); });
   actors_.soft_update(tau_);
@@ -158,7 +159,7 @@ void ActorCritic::update_agent(int i, const float* rows) {
   // Targets: y = r + gamma * (1 - terminal) * Q'(o', a').
   const auto reward = batch.row(layout_.reward_offset(i));
   const auto terminal = batch.row(layout_.terminal_offset());
-  const float* r_cur = curiosity_ ? curiosity_->curiosity_reward(i) : nullptr;
+  const float* r_cur = curiosity_ ? curiosity_->reward(i) : nullptr;
   critic_net_.forward(ag.ex.target.data(), ag.next_input.data(), batch_, ag.target_critic_ws);
   const float* q_next = ag.target_critic_ws.output().data();
   for (int b = 0; b < batch_; ++b) {
@@ -196,7 +197,10 @@ void ActorCritic::update_agent(int i, const float* rows) {
   const float beta = current_beta();
   if (dual_critic_ && beta != 0.0f) {
     critic_net_.forward(ag.in.params.data(), ag.critic_input.data(), batch_, ag.critic_in_ws);
-    for (int b = 0; b < batch_; ++b) q_sum += beta * ag.critic_in_ws.output().data()[b];
+    double q_in_sum = 0;
+    for (int b = 0; b < batch_; ++b) q_in_sum += ag.critic_in_ws.output().data()[b];
+    q_sum += beta * q_in_sum;
+    ag.q_in_mean = q_in_sum / batch_;
     std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale * beta);
     critic_net_.backward(ag.in.params.data(), ag.critic_input.data(), ag.grad_q.data(),
                          ag.critic_in_ws, nullptr, ag.grad_input2.data());
@@ -211,6 +215,11 @@ void ActorCritic::update_agent(int i, const float* rows) {
   actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, grad_clip_);
   ag.q_mean = q_sum / batch_;
   ag.actor_loss = -ag.q_mean + actor_reg_ * logit_map.squaredNorm() / (batch_ * a);
+}
+
+void ActorCritic::set_intrinsic_reward(std::unique_ptr<IntrinsicReward> reward) {
+  if (!curiosity_) throw std::logic_error("set_intrinsic_reward on an algorithm without curiosity");
+  curiosity_ = std::move(reward);
 }
 
 float ActorCritic::current_beta() const {
@@ -228,6 +237,7 @@ void ActorCritic::refresh_metrics() {
     if (dual_critic_) metrics_.push_back({p + "critic_in_loss", ag.critic_in_loss});
     metrics_.push_back({p + "actor_loss", ag.actor_loss});
     metrics_.push_back({p + "q", ag.q_mean});
+    if (dual_critic_) metrics_.push_back({p + "q_in", ag.q_in_mean});
   }
   if (curiosity_) curiosity_->append_metrics(metrics_);
 }
@@ -280,9 +290,9 @@ std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
   if (a == "ddpg" || a == "maddpg" || a == "cimaddpg") {
     return std::make_unique<ActorCritic>(cfg, layout);
   }
-  if (a == "maac") return std::make_unique<Maac>(cfg, layout);
+  if (a == "maac" || a == "cimaac") return std::make_unique<Maac>(cfg, layout);
   throw std::invalid_argument("unknown algorithm '" + a +
-                              "' (known: ddpg, maddpg, cimaddpg, maac)");
+                              "' (known: ddpg, maddpg, cimaddpg, maac, cimaac)");
 }
 
 }  // namespace cimarl

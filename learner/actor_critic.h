@@ -44,7 +44,10 @@ class ActorCritic final : public Algorithm {
   void load(const proto::LearnerState& in) override;
 
   // Read access for tests and tools.
-  const Curiosity* curiosity() const { return curiosity_.get(); }
+  const Curiosity* curiosity() const { return dynamic_cast<const Curiosity*>(curiosity_.get()); }
+  // Replaces the curiosity component (tests: a fixed reward); the algorithm must have been
+  // made with curiosity.
+  void set_intrinsic_reward(std::unique_ptr<IntrinsicReward> reward);
   int critic_input_dim() const { return critic_in_; }
 
  private:
@@ -61,7 +64,7 @@ class ActorCritic final : public Algorithm {
         grad_logits;
     std::vector<float> target_y, target_y_in, grad_q;
     nn::MlpWorkspace actor_ws, target_actor_ws, critic_ws, critic_in_ws, target_critic_ws;
-    double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0;
+    double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0, q_in_mean = 0;
   };
 
   void update_agent(int i, const float* rows);
@@ -81,7 +84,7 @@ class ActorCritic final : public Algorithm {
   nn::Mlp critic_net_;
   ActorSet actors_;
   std::vector<Agent> agents_;
-  std::unique_ptr<Curiosity> curiosity_;
+  std::unique_ptr<IntrinsicReward> curiosity_;
   std::unique_ptr<ThreadPool> pool_;
   int64_t updates_ = 0;
   std::vector<Metric> metrics_;

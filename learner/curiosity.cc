@@ -31,8 +31,9 @@ Curiosity::Curiosity(const config::CuriosityConfig& cfg, const TransitionLayout&
     const nn::Mlp& net = nets_.back();
     model.target.resize(net.num_params());
     model.predictor.resize(net.num_params());
-    net.init(model.target.data(), init_rng);
-    net.init(model.predictor.data(), init_rng);
+    const float relu_gain = std::sqrt(2.0f);
+    net.init_orthogonal(model.target.data(), init_rng, relu_gain, 1.0f);
+    net.init_orthogonal(model.predictor.data(), init_rng, relu_gain, 1.0f);
     model.adam = nn::Adam(net.num_params(), opt);
     model.input_stats = RunningMeanStd(model.input_dim);
     model.error_stats = RunningMeanStd(1);
@@ -54,10 +55,17 @@ Curiosity::Curiosity(const config::CuriosityConfig& cfg, const TransitionLayout&
     s.r_cur.resize(batch);
     s.weights.resize(batch);
   }
+  scaled_.resize(static_cast<size_t>(n + 1) * batch);
   raw_mean_.assign(n + 1, 0);
   norm_mean_.assign(n + 1, 0);
   weight_mean_.assign(n, 0);
   r_cur_mean_.assign(n, 0);
+}
+
+void Curiosity::compute(const float* const* batches, ThreadPool& pool) {
+  observe(batches);
+  pool.run(num_slots(), [&](int k) { compute_errors(k, batches[k]); });
+  assign();
 }
 
 void Curiosity::observe(const float* const* batches) {
@@ -137,7 +145,8 @@ void Curiosity::assign() {
   }
   std::fill(raw_mean_.begin(), raw_mean_.end(), 0.0);
   std::fill(norm_mean_.begin(), norm_mean_.end(), 0.0);
-  std::vector<float> scaled(static_cast<size_t>(n + 1) * batch_);
+  std::vector<float>& scaled = scaled_;
+  double max_p_sum = 0, entropy_sum = 0;
   const bool raw_reward = !cfg_.normalized_reward();
   for (int k = 0; k < n; ++k) {
     Slot& s = slots_[k];
@@ -158,6 +167,20 @@ void Curiosity::assign() {
     // normalised or raw errors (curiosity.normalized_reward).
     const float* individual = scaled.data() + batch_;
     const float* global = raw_reward ? s.errors.data() : scaled.data();
+    for (int b = 0; b < batch_; ++b) {
+      float mx = individual[b];
+      for (int j = 1; j < n; ++j)
+        mx = std::max(mx, individual[static_cast<size_t>(j) * batch_ + b]);
+      double z = 0, ez = 0;  // sum of exp(x - mx) and of (x - mx) exp(x - mx)
+      for (int j = 0; j < n; ++j) {
+        const double d = individual[static_cast<size_t>(j) * batch_ + b] - mx;
+        const double e = std::exp(d);
+        z += e;
+        ez += d * e;
+      }
+      max_p_sum += 1.0 / z;                 // the largest P_i = exp(0) / z
+      entropy_sum += std::log(z) - ez / z;  // H(P) = -sum P log P
+    }
     const float* individual_reward = raw_reward ? s.errors.data() + batch_ : individual;
     switch (cfg_.assignment()) {
       case config::CuriosityConfig::GCAM:
@@ -185,6 +208,8 @@ void Curiosity::assign() {
     weight_mean_[k] = wsum / batch_;
     r_cur_mean_[k] = rsum / batch_;
   }
+  gcam_max_p_ = max_p_sum / (static_cast<double>(batch_) * n);
+  gcam_entropy_ = entropy_sum / (static_cast<double>(batch_) * n);
   // Predictors: the mean of the round's per-batch gradients, one Adam step per model.
   for (int m = 0; m <= n; ++m) {
     const int np = nets_[m].num_params();
@@ -201,6 +226,10 @@ void Curiosity::append_metrics(std::vector<Metric>& out) const {
   const int n = layout_.n_agents;
   out.push_back({"intrinsic/global_raw", raw_mean_[0]});
   out.push_back({"intrinsic/global_norm", norm_mean_[0]});
+  // Sharpness of the softmax over the normalised individual errors (the weights GCAM
+  // applies): 1/N and log N when flat, 1 and 0 when one agent takes all.
+  out.push_back({"intrinsic/gcam_max_p", gcam_max_p_});
+  out.push_back({"intrinsic/gcam_entropy", gcam_entropy_});
   for (int j = 0; j < n; ++j) {
     const std::string a = std::to_string(j);
     out.push_back({"intrinsic/agent" + a + "_raw", raw_mean_[j + 1]});

@@ -4,8 +4,12 @@
 //     observation, one per agent over its own next observation;
 //   - the global curiosity assignment (GCAM): P_i = softmax_i(e_i), r_cur_i = P_i * e_g
 //     (paper eqs. 1, 2), or the ablations UNIFORM (e_g / N) and INDIVIDUAL (e_i).
-// Errors entering the rewards are divided by a running std of each model's own errors
-// (ALGORITHMS.md); RND inputs are normalised by running mean/std and clipped.
+// The softmax sees errors divided by a running std of each model's own errors
+// (ALGORITHMS.md); the reward pays the raw errors unless curiosity.normalized_reward is
+// set. RND inputs are normalised by running mean/std and clipped. Target and predictor are
+// drawn independently with the RND reference's orthogonal init (gain sqrt 2, output 1,
+// zero biases). GCAM's sharpness is reported as the batch mean of max_i P_i and of the
+// entropy of P (the mean weight is 1/N whatever happens).
 //
 // One update round works in three phases so the per-batch work can run in parallel:
 //   observe(batches)          serial: update input normalisers with the round's batches
@@ -19,6 +23,7 @@
 #include "common/proto/config.pb.h"
 #include "common/random.h"
 #include "learner/algorithm.h"
+#include "learner/intrinsic_reward.h"
 #include "learner/nn/mlp.h"
 #include "learner/nn/optim.h"
 #include "learner/running_stats.h"
@@ -26,10 +31,14 @@
 
 namespace cimarl {
 
-class Curiosity {
+class Curiosity final : public IntrinsicReward {
  public:
   Curiosity(const config::CuriosityConfig& cfg, const TransitionLayout& layout, int batch,
             Rng& init_rng);
+
+  // observe, compute_errors on every slot (in parallel on `pool`), assign.
+  void compute(const float* const* batches, ThreadPool& pool) override;
+  const float* reward(int agent) const override { return curiosity_reward(agent); }
 
   int num_models() const { return static_cast<int>(models_.size()); }  // N + 1
   int num_slots() const { return layout_.n_agents; }
@@ -45,6 +54,15 @@ class Curiosity {
   const float* raw_errors(int slot, int model) const {
     return slots_[slot].errors.data() + static_cast<size_t>(model) * batch_;
   }
+  // The weight of agent `slot` in its own batch (GCAM: P_slot; UNIFORM 1/N; INDIVIDUAL 1),
+  // valid after assign().
+  const float* weights(int slot) const { return slots_[slot].weights.data(); }
+  // The running std that divides model `model`'s errors before the softmax.
+  double error_std(int model) const { return models_[model].error_stats.std(); }
+  // The parameter blocks of model `model` (0 global, 1 + j agent j).
+  const nn::Params& target_params(int model) const { return models_[model].target; }
+  const nn::Params& predictor_params(int model) const { return models_[model].predictor; }
+  const nn::Mlp& net(int model) const { return nets_[model]; }
 
   // Pure GCAM on given errors (no state): for each sample b, P_i = softmax over agents of
   // individual[j*batch + b]; out[b] = P_agent * global[b]. Exposed for tests.
@@ -52,10 +70,10 @@ class Curiosity {
                    float* weights, float* out);
 
   // Appends "intrinsic/..." metrics of the last round.
-  void append_metrics(std::vector<Metric>& out) const;
+  void append_metrics(std::vector<Metric>& out) const override;
 
-  void save(proto::LearnerState* out) const;
-  void load(const proto::LearnerState& in);
+  void save(proto::LearnerState* out) const override;
+  void load(const proto::LearnerState& in) override;
 
  private:
   struct Model {
@@ -84,8 +102,10 @@ class Curiosity {
   std::vector<Model> models_;
   std::vector<Slot> slots_;
   nn::Params grad_sum_;
+  std::vector<float> scaled_;  // (N + 1) x batch: one slot's errors over their running std
   // Last-round summaries for metrics.
   std::vector<double> raw_mean_, norm_mean_, weight_mean_, r_cur_mean_;
+  double gcam_max_p_ = 0, gcam_entropy_ = 0;
 };
 
 }  // namespace cimarl

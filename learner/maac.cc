@@ -5,6 +5,7 @@
 #include <functional>
 #include <stdexcept>
 
+#include "learner/curiosity.h"
 #include "learner/nn/functions.h"
 #include "learner/state_io.h"
 
@@ -382,7 +383,7 @@ double maac_policy_surrogate(const float* logits, const float* actions, const fl
 // ---------------------------------------------------------------- Maac
 
 Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
-    : layout_(layout), batch_(cfg.train().batch_size()) {
+    : name_(cfg.algorithm()), layout_(layout), batch_(cfg.train().batch_size()) {
   const int n = layout.n_agents, o = layout.obs_dim, a = layout.act_dim;
   const auto& t = cfg.train();
   const auto& m = cfg.maac();
@@ -455,11 +456,57 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
     next_act_ptr_.push_back(ag.next_act.data());
     pol_act_ptr_.push_back(ag.pol_act.data());
   }
+  if (name_ == "cimaac" || cfg.curiosity().enabled()) {
+    dual_critic_ = cfg.curiosity().dual_critic();
+    beta_ = cfg.curiosity().beta();
+    // Own streams: actors and Q_ex start as MAAC's with the same seed.
+    Rng init_in = Rng::derive(seed, 0x1002);
+    if (dual_critic_) {
+      critic_in_params_.assign(critic_.num_params(), 0.0f);
+      critic_.init(critic_in_params_.data(), init_in);
+      critic_in_target_ = critic_in_params_;
+      critic_in_adam_ = nn::Adam(critic_.num_params(), critic_opt);
+      ws_in_ = critic_.make_workspace(batch_);
+      target_y_in_.assign(static_cast<size_t>(n) * batch_, 0.0f);
+      for (Agent& ag : agents_) ag.q_total.resize(a, batch_);
+    }
+    Rng rnd_init = Rng::derive(seed, 0x3001);
+    curiosity_ = std::make_unique<Curiosity>(cfg.curiosity(), layout, batch_, rnd_init);
+  }
   pool_ = std::make_unique<ThreadPool>(std::min(t.threads(), n));
   refresh_metrics();
 }
 
 Maac::~Maac() = default;
+
+void Maac::set_intrinsic_reward(std::unique_ptr<IntrinsicReward> reward) {
+  if (!curiosity_) throw std::logic_error("set_intrinsic_reward on maac without curiosity");
+  curiosity_ = std::move(reward);
+}
+
+void Maac::critic_step(nn::Params& params, nn::Adam& adam, const float* y, double Agent::*loss_of,
+                       double* attention_reg, double* grad_norm) {
+  const int n = layout_.n_agents, b = batch_;
+  AttentionCritic::Workspace& ws = &params == &critic_params_ ? ws_ : ws_in_;
+  critic_.forward(params.data(), obs_ptr_.data(), act_ptr_.data(), b, ws, pool_.get());
+  for (int i = 0; i < n; ++i) {
+    const size_t off = static_cast<size_t>(i) * b;
+    agents_[i].*loss_of = nn::mse_loss(ws.q.col(i).data(), y + off, b, grad_q_.data() + off);
+  }
+  *attention_reg = kAttentionReg * critic_.attention_logit_penalty(ws);
+  std::fill(critic_grad_.begin(), critic_grad_.end(), 0.0f);
+  critic_.backward(params.data(), obs_ptr_.data(), act_ptr_.data(), grad_q_.data(), kAttentionReg,
+                   ws, pool_.get(), critic_grad_.data(), nullptr, nullptr);
+  // MAAC's scale_shared_grads: the modules every agent's Q goes through, divided by N.
+  const float inv_n = 1.0f / static_cast<float>(n);
+  for (int k = 0; k < critic_.shared_end(); ++k) critic_grad_[k] *= inv_n;
+  *grad_norm = nn::clip_grad_norm(critic_grad_.data(), critic_.num_params(), critic_clip_);
+  if (weight_decay_ > 0) {
+    // torch.optim.Adam(weight_decay): g += wd * p inside the step, i.e. after the clip.
+    for (int k = 0; k < critic_.num_params(); ++k) critic_grad_[k] += weight_decay_ * params[k];
+  }
+  adam.step(params.data(), critic_grad_.data());
+}
 
 void Maac::sample(Agent& ag, const float* logits, float* onehot, float* logp) {
   const int a = layout_.act_dim;
@@ -491,6 +538,12 @@ void Maac::update_round(const float* const* batches) {
     sample(ag, ag.target_actor_ws.output().data(), ag.next_act.data(), ag.next_logp.data());
   });
 
+  // Curiosity of the round's one batch, every agent's slot.
+  if (curiosity_) {
+    slot_batches_.assign(n, batches[0]);
+    curiosity_->compute(slot_batches_.data(), *pool_);
+  }
+
   // Critic: y_i = r_i + gamma (1 - done) Q'_i - alpha log pi'_i (as attention_sac.py).
   critic_.forward(critic_target_.data(), next_obs_ptr_.data(), next_act_ptr_.data(), b, target_ws_,
                   pool_.get());
@@ -498,32 +551,30 @@ void Maac::update_round(const float* const* batches) {
   for (int i = 0; i < n; ++i) {
     const auto reward = rows.row(layout_.reward_offset(i));
     float* y = target_y_.data() + static_cast<size_t>(i) * b;
+    // Ablation curiosity.dual_critic = false: one critic on r + r_cur.
+    const float* r_cur = curiosity_ && !dual_critic_ ? curiosity_->reward(i) : nullptr;
     for (int c = 0; c < b; ++c) {
       y[c] = reward(c) + gamma_ * (1.0f - terminal(c)) * target_ws_.q(c, i) -
-             alpha_ * agents_[i].next_logp[c];
+             alpha_ * agents_[i].next_logp[c] + (r_cur != nullptr ? r_cur[c] : 0.0f);
     }
   }
-  critic_.forward(critic_params_.data(), obs_ptr_.data(), act_ptr_.data(), b, ws_, pool_.get());
-  for (int i = 0; i < n; ++i) {
-    const size_t off = static_cast<size_t>(i) * b;
-    agents_[i].critic_loss =
-        nn::mse_loss(ws_.q.col(i).data(), target_y_.data() + off, b, grad_q_.data() + off);
-  }
-  attention_reg_ = kAttentionReg * critic_.attention_logit_penalty(ws_);
-  std::fill(critic_grad_.begin(), critic_grad_.end(), 0.0f);
-  critic_.backward(critic_params_.data(), obs_ptr_.data(), act_ptr_.data(), grad_q_.data(),
-                   kAttentionReg, ws_, pool_.get(), critic_grad_.data(), nullptr, nullptr);
-  // MAAC's scale_shared_grads: the modules every agent's Q goes through, divided by N.
-  const float inv_n = 1.0f / static_cast<float>(n);
-  for (int k = 0; k < critic_.shared_end(); ++k) critic_grad_[k] *= inv_n;
-  critic_grad_norm_ = nn::clip_grad_norm(critic_grad_.data(), critic_.num_params(), critic_clip_);
-  if (weight_decay_ > 0) {
-    // torch.optim.Adam(weight_decay): g += wd * p inside the step, i.e. after the clip.
-    for (int k = 0; k < critic_.num_params(); ++k) {
-      critic_grad_[k] += weight_decay_ * critic_params_[k];
+  if (curiosity_ && dual_critic_) {
+    // y_in_i = r_cur_i + gamma (1 - done) Q'_in_i(o', a'), same next actions.
+    critic_.forward(critic_in_target_.data(), next_obs_ptr_.data(), next_act_ptr_.data(), b,
+                    target_ws_, pool_.get());
+    for (int i = 0; i < n; ++i) {
+      float* y = target_y_in_.data() + static_cast<size_t>(i) * b;
+      const float* r_cur = curiosity_->reward(i);
+      for (int c = 0; c < b; ++c)
+        y[c] = r_cur[c] + gamma_ * (1.0f - terminal(c)) * target_ws_.q(c, i);
     }
   }
-  critic_adam_.step(critic_params_.data(), critic_grad_.data());
+  critic_step(critic_params_, critic_adam_, target_y_.data(), &Agent::critic_loss, &attention_reg_,
+              &critic_grad_norm_);
+  if (curiosity_ && dual_critic_) {
+    critic_step(critic_in_params_, critic_in_adam_, target_y_in_.data(), &Agent::critic_in_loss,
+                &attention_reg_in_, &critic_in_grad_norm_);
+  }
 
   // Policies: every agent's action sampled from its current policy; the updated critic
   // evaluates all of them (attention_sac.py update_policies).
@@ -533,11 +584,24 @@ void Maac::update_round(const float* const* batches) {
     sample(ag, ag.actor_ws.output().data(), ag.pol_act.data(), nullptr);
   });
   critic_.forward(critic_params_.data(), obs_ptr_.data(), pol_act_ptr_.data(), b, ws_, pool_.get());
+  const bool dual = curiosity_ && dual_critic_;
+  if (dual) {
+    critic_.forward(critic_in_params_.data(), obs_ptr_.data(), pol_act_ptr_.data(), b, ws_in_,
+                    pool_.get());
+  }
   pool_->run(n, [&](int i) {
     Agent& ag = agents_[i];
     const float* logits = ag.actor_ws.output().data();
-    ag.q_mean = maac_policy_coefficients(logits, ag.pol_act.data(), critic_.q_all(ws_, i).data(), a,
-                                         b, alpha_, ag.coef.data());
+    const float* q_all = critic_.q_all(ws_, i).data();
+    if (dual) {
+      ag.q_total = critic_.q_all(ws_, i) + beta_ * critic_.q_all(ws_in_, i);
+      q_all = ag.q_total.data();
+      double q_in = 0;
+      for (int c = 0; c < b; ++c) q_in += ws_in_.q(c, i);
+      ag.q_in_mean = q_in / b;
+    }
+    ag.q_mean =
+        maac_policy_coefficients(logits, ag.pol_act.data(), q_all, a, b, alpha_, ag.coef.data());
     ag.actor_loss = maac_policy_surrogate(logits, ag.pol_act.data(), ag.coef.data(), a, b,
                                           actor_reg_, ag.grad_logits.data());
     double ent = 0;
@@ -552,6 +616,10 @@ void Maac::update_round(const float* const* batches) {
   });
 
   nn::polyak_update(critic_target_.data(), critic_params_.data(), critic_.num_params(), tau_);
+  if (dual) {
+    nn::polyak_update(critic_in_target_.data(), critic_in_params_.data(), critic_.num_params(),
+                      tau_);
+  }
   actors_.soft_update(tau_);
   ++updates_;
   actors_.policy().set_version(static_cast<uint64_t>(updates_));
@@ -563,17 +631,22 @@ void Maac::refresh_metrics() {
   for (int i = 0; i < layout_.n_agents; ++i) {
     const std::string p = "agent" + std::to_string(i) + "/";
     const Agent& ag = agents_[i];
+    const bool dual = curiosity_ && dual_critic_;
     metrics_.push_back({p + "critic_loss", ag.critic_loss});
+    if (dual) metrics_.push_back({p + "critic_in_loss", ag.critic_in_loss});
     metrics_.push_back({p + "actor_loss", ag.actor_loss});
     metrics_.push_back({p + "q", ag.q_mean});
+    if (dual) metrics_.push_back({p + "q_in", ag.q_in_mean});
     metrics_.push_back({p + "entropy", ag.entropy});
   }
   metrics_.push_back({"critic/attention_reg", attention_reg_});
   metrics_.push_back({"critic/grad_norm", critic_grad_norm_});
+  if (curiosity_ && dual_critic_) metrics_.push_back({"critic_in/grad_norm", critic_in_grad_norm_});
+  if (curiosity_) curiosity_->append_metrics(metrics_);
 }
 
 void Maac::save(proto::LearnerState* out) const {
-  out->set_algorithm("maac");
+  out->set_algorithm(name_);
   out->set_updates(updates_);
   out->set_policy_version(actors_.policy().version());
   save_network(out, "critic", critic_params_, &critic_adam_);
@@ -584,12 +657,17 @@ void Maac::save(proto::LearnerState* out) const {
     const std::string p = "agent" + std::to_string(i) + "/";
     save_rng(out->mutable_rngs(), p + "noise", ag.rng);
   }
+  if (curiosity_ && dual_critic_) {
+    save_network(out, "critic_in", critic_in_params_, &critic_in_adam_);
+    save_network(out, "critic_in_target", critic_in_target_, nullptr);
+  }
+  if (curiosity_) curiosity_->save(out);
 }
 
 void Maac::load(const proto::LearnerState& in) {
-  if (in.algorithm() != "maac") {
-    throw std::runtime_error("checkpoint is of algorithm '" + in.algorithm() +
-                             "', this run is 'maac'");
+  if (in.algorithm() != name_) {
+    throw std::runtime_error("checkpoint is of algorithm '" + in.algorithm() + "', this run is '" +
+                             name_ + "'");
   }
   load_network(in, "critic", critic_params_, &critic_adam_);
   load_network(in, "critic_target", critic_target_, nullptr);
@@ -599,6 +677,11 @@ void Maac::load(const proto::LearnerState& in) {
     const std::string p = "agent" + std::to_string(i) + "/";
     load_rng(in.rngs(), p + "noise", ag.rng);
   }
+  if (curiosity_ && dual_critic_) {
+    load_network(in, "critic_in", critic_in_params_, &critic_in_adam_);
+    load_network(in, "critic_in_target", critic_in_target_, nullptr);
+  }
+  if (curiosity_) curiosity_->load(in);
   updates_ = in.updates();
   actors_.policy().set_version(in.policy_version());
   refresh_metrics();

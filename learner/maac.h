@@ -26,6 +26,13 @@
 //           c_i = alpha log pi_i(a_i) - (Q_i(a) - sum_a' pi_i(a') q_all_i(a')), detached;
 //           pol_loss_i = mean_b(log pi_i(a_i) c_i) + actor_reg mean(logits_i^2).
 //   targets Polyak with tau, critic and actors.
+//
+// CI-MAAC (algorithm "cimaac", or maac with curiosity.enabled): the curiosity component of
+// CIMADDPG (RND + GCAM, learner/curiosity.h) on MAAC's critic. The round's one batch is every
+// agent's slot. A second attention critic Q_in (same shape, own parameters) regresses on
+//   y_in_i = r_cur_i + gamma (1 - done) Q'_in_i(o', a')      (no entropy term: it is in Q_ex)
+// and the policy coefficients use q_all_i + beta q_all_in_i in place of q_all_i, the analogue
+// of eq. 7. Ablation curiosity.dual_critic = false: one critic on r + r_cur.
 #pragma once
 
 #include <memory>
@@ -37,6 +44,7 @@
 #include "common/thread_pool.h"
 #include "learner/actor_set.h"
 #include "learner/algorithm.h"
+#include "learner/intrinsic_reward.h"
 #include "learner/nn/mlp.h"
 #include "learner/nn/optim.h"
 
@@ -145,7 +153,7 @@ class Maac final : public Algorithm {
   Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout);
   ~Maac() override;
 
-  std::string name() const override { return "maac"; }
+  std::string name() const override { return name_; }
   const TransitionLayout& layout() const override { return layout_; }
   int batch_size() const override { return batch_; }
   int batches_per_round() const override { return 1; }  // one batch for all agents
@@ -161,21 +169,31 @@ class Maac final : public Algorithm {
   const nn::Params& critic_params() const { return critic_params_; }
   float gamma() const { return gamma_; }
   float tau() const { return tau_; }
+  bool curious() const { return curiosity_ != nullptr; }
+  // Replaces the curiosity component (tests: a fixed reward); needs a curious algorithm.
+  void set_intrinsic_reward(std::unique_ptr<IntrinsicReward> reward);
 
  private:
   struct Agent {
     Rng rng;  // categorical samples of this agent's target and current policy
     nn::Matrix obs, act, next_obs, next_act, pol_act, grad_logits;
     std::vector<float> next_logp, coef;
+    nn::Matrix q_total;        // A x B: q_all_i + beta q_all_in_i (CI-MAAC's policy step)
     std::vector<float> noise;  // act_dim x batch Gumbel noise of the last sample
     nn::MlpWorkspace actor_ws, target_actor_ws;
-    double critic_loss = 0, actor_loss = 0, q_mean = 0, entropy = 0;
+    double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0, q_in_mean = 0,
+           entropy = 0;
   };
 
   // Categorical sample (one-hot) of softmax(logits) with agent's rng; writes log pi(a).
   void sample(Agent& ag, const float* logits, float* onehot, float* logp);
   void refresh_metrics();
+  // One critic step on targets y (N x B) for the actions in act_ptr_; returns nothing,
+  // writes the per-agent losses through `loss_of`.
+  void critic_step(nn::Params& params, nn::Adam& adam, const float* y, double Agent::*loss_of,
+                   double* attention_reg, double* grad_norm);
 
+  std::string name_;
   TransitionLayout layout_;
   int batch_;
   float gamma_, tau_, critic_clip_, actor_clip_, actor_reg_, alpha_, weight_decay_;
@@ -192,6 +210,16 @@ class Maac final : public Algorithm {
   int64_t updates_ = 0;
   double attention_reg_ = 0, critic_grad_norm_ = 0;
   std::vector<Metric> metrics_;
+  // CI-MAAC only.
+  std::unique_ptr<IntrinsicReward> curiosity_;
+  bool dual_critic_ = false;
+  float beta_ = 1.0f;
+  nn::Params critic_in_params_, critic_in_target_;
+  nn::Adam critic_in_adam_;
+  AttentionCritic::Workspace ws_in_;
+  std::vector<float> target_y_in_;
+  std::vector<const float*> slot_batches_;
+  double attention_reg_in_ = 0, critic_in_grad_norm_ = 0;
 };
 
 }  // namespace cimarl

@@ -23,7 +23,8 @@ int slice_size(int batch, int slices) {
 }  // namespace
 
 ActionMode action_mode_for(const std::string& algorithm) {
-  return algorithm == "maac" ? ActionMode::kCategorical : ActionMode::kGumbelSoftmax;
+  return algorithm == "maac" || algorithm == "cimaac" ? ActionMode::kCategorical
+                                                      : ActionMode::kGumbelSoftmax;
 }
 
 nn::MlpShape PolicyShape::actor_shape() const {

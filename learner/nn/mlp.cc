@@ -6,6 +6,8 @@
 #include <string>
 #include <utility>
 
+#include <Eigen/QR>
+
 namespace cimarl::nn {
 namespace {
 
@@ -128,6 +130,33 @@ void Mlp::init(float* params, Rng& rng) const {
     const int count = shape_.layer_out(l) * (shape_.layer_in(l) + 1);  // W_l then b_l
     float* p = params + shape_.weight_offset(l);
     for (int i = 0; i < count; ++i) p[i] = static_cast<float>(rng.uniform(-bound, bound));
+  }
+}
+
+void Mlp::init_orthogonal(float* params, Rng& rng, float hidden_gain, float output_gain) const {
+  using DMatrix = Eigen::MatrixXd;
+  for (int l = 0; l < shape_.num_layers(); ++l) {
+    const int rows = shape_.layer_out(l), cols = shape_.layer_in(l);
+    // QR of the taller orientation gives orthonormal columns; transpose back if wide.
+    const bool wide = cols > rows;
+    const int tall = wide ? cols : rows, narrow = wide ? rows : cols;
+    DMatrix g(tall, narrow);
+    for (int j = 0; j < narrow; ++j)
+      for (int i = 0; i < tall; ++i) g(i, j) = rng.normal();
+    Eigen::HouseholderQR<DMatrix> qr(g);
+    DMatrix q = qr.householderQ() * DMatrix::Identity(tall, narrow);
+    const DMatrix& r = qr.matrixQR();
+    for (int j = 0; j < narrow; ++j) {
+      if (r(j, j) < 0) q.col(j) = -q.col(j);
+    }
+    const double gain = l == shape_.num_layers() - 1 ? output_gain : hidden_gain;
+    MatMap w(params + shape_.weight_offset(l), rows, cols);
+    if (wide) {
+      w = (gain * q.transpose()).cast<float>();
+    } else {
+      w = (gain * q).cast<float>();
+    }
+    std::fill_n(params + shape_.bias_offset(l), rows, 0.0f);
   }
 }
 

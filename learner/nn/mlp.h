@@ -78,6 +78,11 @@ class Mlp {
   // PyTorch's nn.Linear default: W and b uniform in +-1/sqrt(fan_in).
   void init(float* params, Rng& rng) const;
 
+  // The RND reference's init: each W_l a (semi-)orthogonal matrix (torch.nn.init.orthogonal_:
+  // QR of a standard normal matrix, signs fixed by diag(R)) times `hidden_gain`, the last
+  // layer's times `output_gain`; biases zero.
+  void init_orthogonal(float* params, Rng& rng, float hidden_gain, float output_gain) const;
+
   // x: input x batch (column-major, leading dimension `input`). Keeps activations in ws;
   // the result is ws.output(). batch <= ws.max_batch().
   void forward(const float* params, const float* x, int batch, MlpWorkspace& ws) const;

@@ -1,5 +1,7 @@
 #include "learner/curiosity.h"
 
+#include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include <gtest/gtest.h>
@@ -112,6 +114,7 @@ TEST(Curiosity, RawRewardKeepsTheNormalisedSoftmaxButPaysRawErrors) {
   for (auto mode : {config::CuriosityConfig::GCAM, config::CuriosityConfig::INDIVIDUAL}) {
     config::CuriosityConfig normalised, raw;
     normalised.set_assignment(mode);
+    normalised.set_normalized_reward(true);
     raw.set_assignment(mode);
     raw.set_normalized_reward(false);
     Rng init_a(4), init_b(4), data(5);
@@ -141,6 +144,84 @@ TEST(Curiosity, RawRewardKeepsTheNormalisedSoftmaxButPaysRawErrors) {
         EXPECT_NEAR(r_raw, e0, 1e-6f * (1 + e0));
       }
     }
+  }
+}
+
+// The defaults of ALGORITHMS.md: the softmax sees each model's errors over its running std,
+// the reward pays the raw global error; GCAM's sharpness metrics are those of that softmax.
+TEST(Curiosity, DefaultSoftmaxSeesNormalisedErrorsAndTheRewardPaysRawOnes) {
+  const TransitionLayout layout{3, 4, 5};
+  const int batch = 32;
+  config::CuriosityConfig cfg;
+  ASSERT_FALSE(cfg.normalized_reward());
+  ASSERT_TRUE(cfg.normalize_errors());
+  cfg.set_intrinsic_scale(0.5f);
+  Rng init(8), data(9);
+  Curiosity cur(cfg, layout, batch, init);
+  std::vector<std::vector<float>> rows;
+  const float* batches[3];
+  for (int k = 0; k < 3; ++k) {
+    rows.push_back(random_batch(layout, batch, data, 0.3f * k));
+    batches[k] = rows.back().data();
+  }
+  ThreadPool pool(1);
+  cur.compute(batches, pool);
+  double max_p = 0, entropy = 0;
+  for (int k = 0; k < 3; ++k) {
+    for (int b = 0; b < batch; ++b) {
+      double z = 0, p[3];
+      for (int j = 0; j < 3; ++j)
+        z += p[j] = std::exp(cur.raw_errors(k, 1 + j)[b] / cur.error_std(1 + j));
+      for (double& v : p) v /= z;
+      EXPECT_NEAR(cur.weights(k)[b], p[k], 1e-5) << k << " " << b;
+      EXPECT_NEAR(cur.curiosity_reward(k)[b], 0.5 * p[k] * cur.raw_errors(k, 0)[b],
+                  1e-5 * (1 + cur.raw_errors(k, 0)[b]));
+      max_p += std::max({p[0], p[1], p[2]});
+      for (double v : p) entropy -= v * std::log(v);
+    }
+  }
+  // Normalising changes every error by a factor away from 1 by far more than the
+  // tolerances above, so paying normalised errors, or a softmax on raw ones, would fail.
+  for (int m = 0; m < cur.num_models(); ++m) EXPECT_GT(std::abs(cur.error_std(m) - 1.0), 1e-3) << m;
+  std::vector<Metric> m;
+  cur.append_metrics(m);
+  auto metric = [&](const std::string& name) {
+    for (const auto& x : m)
+      if (x.name == name) return x.value;
+    ADD_FAILURE() << "no metric " << name;
+    return 0.0;
+  };
+  EXPECT_NEAR(metric("intrinsic/gcam_max_p"), max_p / (3 * batch), 1e-6);
+  EXPECT_NEAR(metric("intrinsic/gcam_entropy"), entropy / (3 * batch), 1e-6);
+  EXPECT_GE(metric("intrinsic/gcam_max_p"), 1.0 / 3 - 1e-9);
+  EXPECT_LE(metric("intrinsic/gcam_entropy"), std::log(3.0) + 1e-9);
+}
+
+// RND reference init: orthogonal weights, zero biases, target and predictor independent;
+// the target's output then varies with its input (contrast for novelty).
+TEST(Curiosity, RndNetworksStartOrthogonalAndIndependent) {
+  const TransitionLayout layout{2, 6, 5};
+  config::CuriosityConfig cfg;
+  Rng init(10);
+  Curiosity cur(cfg, layout, 8, init);
+  for (int m = 0; m < cur.num_models(); ++m) {
+    const nn::MlpShape& s = cur.net(m).shape();
+    const float* t = cur.target_params(m).data();
+    const float* p = cur.predictor_params(m).data();
+    bool differ = false;
+    for (int l = 0; l < s.num_layers(); ++l) {
+      const int rows = s.layer_out(l), cols = s.layer_in(l);
+      const nn::ConstMatMap w(t + s.weight_offset(l), rows, cols);
+      const double gain2 = l == s.num_layers() - 1 ? 1.0 : 2.0;
+      const nn::Matrix gram =
+          rows >= cols ? nn::Matrix(w.transpose() * w) : nn::Matrix(w * w.transpose());
+      const nn::Matrix expect = gain2 * nn::Matrix::Identity(gram.rows(), gram.cols());
+      EXPECT_LT((gram - expect).cwiseAbs().maxCoeff(), 1e-4) << "model " << m << " layer " << l;
+      for (int i = 0; i < rows; ++i) EXPECT_EQ(t[s.bias_offset(l) + i], 0.0f);
+      for (int i = 0; i < rows * cols; ++i)
+        differ = differ || t[s.weight_offset(l) + i] != p[s.weight_offset(l) + i];
+    }
+    EXPECT_TRUE(differ) << "model " << m;
   }
 }
 

@@ -440,5 +440,30 @@ TEST(MlpComposedTest, ActorGradientThroughSoftmaxAndCriticInputSlice) {
   EXPECT_GT(max_abs_grad, 1e-3);  // the check is not vacuous
 }
 
+// Orthogonal init: tall layers have orthonormal columns, wide ones orthonormal rows, each
+// times its gain; biases zero; the same seed gives the same block.
+TEST(MlpInit, OrthogonalLayersTallAndWide) {
+  MlpShape shape;
+  shape.input = 10;
+  shape.hidden = {32, 4};  // 10 -> 32 tall, 32 -> 4 wide, 4 -> 6 tall
+  shape.output = 6;
+  const Mlp mlp(shape);
+  std::vector<float> a(mlp.num_params(), 1.0f), b(mlp.num_params(), 1.0f);
+  Rng r1(3), r2(3);
+  mlp.init_orthogonal(a.data(), r1, std::sqrt(2.0f), 1.0f);
+  mlp.init_orthogonal(b.data(), r2, std::sqrt(2.0f), 1.0f);
+  EXPECT_EQ(a, b);
+  for (int l = 0; l < shape.num_layers(); ++l) {
+    const int rows = shape.layer_out(l), cols = shape.layer_in(l);
+    const ConstMatMap w(a.data() + shape.weight_offset(l), rows, cols);
+    const Matrix gram = rows >= cols ? Matrix(w.transpose() * w) : Matrix(w * w.transpose());
+    const double gain2 = l == shape.num_layers() - 1 ? 1.0 : 2.0;
+    EXPECT_LT((gram - gain2 * Matrix::Identity(gram.rows(), gram.cols())).cwiseAbs().maxCoeff(),
+              1e-5)
+        << "layer " << l;
+    for (int i = 0; i < rows; ++i) EXPECT_EQ(a[shape.bias_offset(l) + i], 0.0f);
+  }
+}
+
 }  // namespace
 }  // namespace cimarl::nn

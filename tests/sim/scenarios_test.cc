@@ -101,6 +101,70 @@ TEST(SparseDomain, OccupiedHalfOccupiedAndPairs) {
   for (double r : rewards(*scenario, s)) EXPECT_NEAR(r, -1.0, 1e-12);
 }
 
+TEST(SparseSpread, TeamIsTheDefaultVariant) {
+  const auto plain = make_scenario("sparse_spread");
+  const auto team = make_scenario("sparse_spread", "team");
+  const std::vector<double> agents = {-0.5, 0.05, 0.45, 0.0, 0.5, 0.1};
+  EXPECT_EQ(rewards(*plain, one_env(*plain, agents, kSpreadLandmarks)),
+            rewards(*team, one_env(*team, agents, kSpreadLandmarks)));
+}
+
+TEST(SparseSpread, IndividualRewardsEachAgentForItsOwnReachAndCollisions) {
+  const auto scenario = make_scenario("sparse_spread", "individual");
+  // Agent 0 0.09 from landmark 0 (reached), agent 1 0.11 from landmark 1 (not reached),
+  // agent 2 on landmark 2; nobody within 0.3 of another.
+  WorldState s = one_env(*scenario, {-0.5, 0.09, 0.61, 0.0, 0.0, 0.8}, kSpreadLandmarks);
+  EXPECT_EQ(rewards(*scenario, s), (std::vector<double>{1.0, 0.0, 1.0}));
+  // Metrics do not depend on the variant.
+  EXPECT_EQ(metrics(*scenario, s)[0], 2.0);
+  // Agents 0 and 1 both on landmark 0 and 0.05 apart: each +1 - 1; agent 2 0.27 from
+  // agent 1 (0.32 from agent 0): agent 1 gets -1 more, agent 2 -1 (it reaches nothing).
+  s = one_env(*scenario, {-0.5, 0.0, -0.45, 0.0, -0.18, 0.0}, kSpreadLandmarks);
+  EXPECT_EQ(rewards(*scenario, s), (std::vector<double>{0.0, -1.0, -1.0}));
+  // Two agents on one landmark both count (no sharing): each +1.
+  s = one_env(*scenario, {-0.5, 0.0, -0.5, 0.0, 5.0, 5.0}, kSpreadLandmarks);
+  const auto r = rewards(*scenario, s);
+  EXPECT_EQ(r[0], 1.0 - 1.0);  // reached, and collides with agent 1
+  EXPECT_EQ(r[2], 0.0);
+}
+
+TEST(SparseSpread, IndividualTouchReachesAtTheSumOfRadii) {
+  const auto scenario = make_scenario("sparse_spread", "individual_touch");
+  // 0.19 from landmark 0 (touching: 0.15 + 0.05 = 0.2), 0.21 from landmark 1, on landmark 2.
+  WorldState s = one_env(*scenario, {-0.5, 0.19, 0.71, 0.0, 0.0, 0.8}, kSpreadLandmarks);
+  EXPECT_EQ(rewards(*scenario, s), (std::vector<double>{1.0, 0.0, 1.0}));
+  // The coverage metric keeps its 0.1 radius: only agent 2 covers.
+  EXPECT_EQ(metrics(*scenario, s)[0], 1.0);
+  EXPECT_THROW(make_scenario("sparse_spread", "touch"), std::invalid_argument);
+  EXPECT_THROW(make_scenario("simple_spread", "team"), std::invalid_argument);
+}
+
+TEST(SparseDomain, IndividualRewardsOccupantsAndLoneAgents) {
+  const auto scenario = make_scenario("sparse_domain", "individual");
+  const std::vector<double> areas = {-0.5, 0.0, 0.5, 0.0};
+  // Agents 0, 1 inside area 0 (0.24 apart), agent 2 alone in area 1, agent 3 outside.
+  WorldState s = one_env(*scenario, {-0.62, 0.0, -0.38, 0.0, 0.5, 0.2, 0.0, -0.9}, areas);
+  auto r = rewards(*scenario, s);
+  EXPECT_NEAR(r[0], 1.0, 1e-12);
+  EXPECT_NEAR(r[1], 1.0, 1e-12);
+  EXPECT_NEAR(r[2], 0.1, 1e-12);
+  EXPECT_NEAR(r[3], 0.0, 1e-12);
+  EXPECT_EQ(metrics(*scenario, s)[0], 1.0);
+  // Agents 2 and 3 0.1 apart inside area 1: occupied (+1) and colliding (-1) each;
+  // agents 0 and 1 0.3 apart in area 0: occupied, not colliding.
+  s = one_env(*scenario, {-0.65, 0.0, -0.35, 0.0, 0.45, 0.0, 0.55, 0.0}, areas);
+  r = rewards(*scenario, s);
+  EXPECT_NEAR(r[0], 1.0, 1e-12);
+  EXPECT_NEAR(r[2], 0.0, 1e-12);
+  // Half-occupied: exactly one agent in each area, the others outside and apart.
+  s = one_env(*scenario, {-0.5, 0.0, 0.5, 0.0, 0.0, 0.9, 0.0, -0.9}, areas);
+  r = rewards(*scenario, s);
+  const double lone[4] = {0.1, 0.1, 0.0, 0.0};
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(r[a], lone[a], 1e-12) << a;
+  EXPECT_EQ(metrics(*scenario, s)[0], 0.0);
+  EXPECT_THROW(make_scenario("sparse_domain", "individual_touch"), std::invalid_argument);
+}
+
 TEST(SparseDomain, ResetRedrawsAreasUntilFarApart) {
   const auto scenario = make_scenario("sparse_domain");
   WorldState s(1, 4, 2);
