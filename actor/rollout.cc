@@ -23,7 +23,10 @@ RolloutWorker::RolloutWorker(std::unique_ptr<sim::VectorEnv> env, const PolicySh
   if (threads > 1) pool_ = std::make_unique<ThreadPool>(threads);
   actions_.resize(static_cast<size_t>(spec.n_agents) * env_->num_envs() * spec.act_dim);
   returns_.assign(env_->num_envs(), 0.0);
-  boundary_env_rng_ = env_->rng_state();
+  env_episodes_.assign(env_->num_envs(), 0);
+  episode_steps_.assign(env_->num_envs(), 0);
+  rng_words_ = static_cast<size_t>(env_->rng_words_per_env());
+  episode_start_rng_ = env_->rng_state();
   env_->reset_all();
 }
 
@@ -78,23 +81,47 @@ void RolloutWorker::step(float* rows, bool exploring) {
     }
     row[layout_.terminal_offset()] = term[e] ? 1.0f : 0.0f;
     returns_[e] += mean_reward / n;
+    ++episode_steps_[e];
     if (done[e]) {
       EpisodeResult r;
       r.episode_return = returns_[e];
       r.metrics.assign(metrics + static_cast<size_t>(e) * n_metrics,
                        metrics + static_cast<size_t>(e + 1) * n_metrics);
+      r.env = e;
+      r.env_episode = env_episodes_[e]++;
+      r.steps = episode_steps_[e];
       finished_.push_back(std::move(r));
       returns_[e] = 0;
+      episode_steps_[e] = 0;
+      // reset_done() below draws the next episode from this state.
+      if (rng_words_ > 0)
+        env_->get_env_rng(e, &episode_start_rng_[static_cast<size_t>(e) * rng_words_]);
     }
   }
-  if (static_cast<int>(finished_.size()) == m) boundary_env_rng_ = env_->rng_state();
   env_->reset_done();
 }
 
-void RolloutWorker::restart_from_boundary(const std::vector<uint64_t>& env_rng) {
-  env_->set_rng_state(env_rng);
+RolloutResumeState RolloutWorker::resume_state() const {
+  return RolloutResumeState{episode_start_rng_, env_episodes_};
+}
+
+void RolloutWorker::resume(const RolloutResumeState& state) {
+  const size_t m = static_cast<size_t>(env_->num_envs());
+  if (!state.env_episodes.empty() && state.env_episodes.size() != m) {
+    throw std::invalid_argument("resume state has episode counts of " +
+                                std::to_string(state.env_episodes.size()) +
+                                " envs, the worker has " + std::to_string(m));
+  }
+  env_->set_rng_state(state.env_rng);  // throws when the size does not fit
+  episode_start_rng_ = state.env_rng;
   env_->reset_all();
   std::fill(returns_.begin(), returns_.end(), 0.0);
+  std::fill(episode_steps_.begin(), episode_steps_.end(), 0);
+  if (state.env_episodes.empty()) {
+    std::fill(env_episodes_.begin(), env_episodes_.end(), 0);
+  } else {
+    env_episodes_ = state.env_episodes;
+  }
 }
 
 }  // namespace cimarl

@@ -18,6 +18,18 @@ namespace cimarl {
 struct EpisodeResult {
   double episode_return = 0;    // sum over steps of the mean reward over agents
   std::vector<double> metrics;  // the env's metrics at the last step (spec().metric_names)
+  int env = 0;                  // the env it ran in
+  int64_t env_episode = 0;      // its index among that env's episodes: 0, 1, 2 ...
+  int steps = 0;                // its length
+};
+
+// What a checkpoint keeps of a worker's envs so that a resumed run draws the same
+// episodes: per env, its stream as it was just before the reset that began its current
+// episode, and how many episodes it has finished. A resumed worker begins every env's
+// unfinished episode again from its start (what it had stepped of it is not undone).
+struct RolloutResumeState {
+  std::vector<uint64_t> env_rng;      // env-major, VectorEnv::rng_words_per_env() per env
+  std::vector<int64_t> env_episodes;  // per env; empty: all 0 (checkpoints before these)
 };
 
 class RolloutWorker {
@@ -39,21 +51,22 @@ class RolloutWorker {
   // exploring: Gumbel-softmax samples; otherwise softmax(logits) (evaluation).
   void step(float* rows, bool exploring = true);
 
-  // Episodes that ended in the last step.
+  // Episodes that ended in the last step, in env order.
   const std::vector<EpisodeResult>& finished() const { return finished_; }
   // Every env is at the start of an episode (true after construction and when all
   // episodes end together, as in the fixed-length particle tasks).
   bool at_episode_boundary() const;
+  // Episodes finished per env.
+  const std::vector<int64_t>& env_episodes() const { return env_episodes_; }
 
   Rng& rng() { return rng_; }
   const Rng& rng() const { return rng_; }
 
-  // The envs' random streams as they were just before the resets of the last step in
-  // which every episode ended: restoring them and calling env().reset_all() replays
-  // those resets exactly (used to resume from a checkpoint).
-  const std::vector<uint64_t>& boundary_env_rng() const { return boundary_env_rng_; }
-  // Restores envs to the start of the episodes that followed such a boundary.
-  void restart_from_boundary(const std::vector<uint64_t>& env_rng);
+  // What a checkpoint saves, valid after any step (envs need not be at a boundary).
+  RolloutResumeState resume_state() const;
+  // Restarts every env at the start of the episode it was in when `state` was taken, with
+  // its episode count; throws std::invalid_argument when `state` does not fit the envs.
+  void resume(const RolloutResumeState& state);
 
  private:
   std::unique_ptr<sim::VectorEnv> env_;
@@ -65,7 +78,11 @@ class RolloutWorker {
   std::vector<float> actions_;
   std::vector<double> returns_;
   std::vector<EpisodeResult> finished_;
-  std::vector<uint64_t> boundary_env_rng_;
+  std::vector<int64_t> env_episodes_;
+  std::vector<int32_t> episode_steps_;  // steps of each env's current episode
+  // Per env, the stream just before the reset that began its current episode.
+  std::vector<uint64_t> episode_start_rng_;
+  size_t rng_words_ = 0;  // per env
 };
 
 }  // namespace cimarl

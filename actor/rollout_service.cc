@@ -1,6 +1,8 @@
 #include "actor/rollout_service.h"
 
+#include <algorithm>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 
 #include <spdlog/spdlog.h>
@@ -41,11 +43,14 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
   worker_ =
       std::make_unique<RolloutWorker>(sim::make_env(eo), ps, ctx_.cfg.train().gumbel_temperature(),
                                       Rng::derive(ctx_.cfg.seed(), stream), eo.threads);
-  const auto& names = worker_->env().spec().metric_names;
-  for (size_t i = 0; i < names.size(); ++i) {
-    if (names[i] == "coverage") coverage_index_ = static_cast<int>(i);
-    if (names[i] == "distance") distance_index_ = static_cast<int>(i);
+  if (worker_->env().spec().metric_names != ctx_.metric_names) {
+    throw std::runtime_error("worker " + std::to_string(options_.worker_id) + ": scenario '" +
+                             ctx_.cfg.scenario() +
+                             "' built an env whose metrics differ from its spec");
   }
+  recent_return_.reserve(kRecentEpisodes);
+  recent_metrics_.reserve(kRecentEpisodes * ctx_.metric_names.size());
+  status_metrics_.assign(ctx_.metric_names.size(), 0.0);
   step_rows_.resize(static_cast<size_t>(worker_->num_envs()) * ctx_.layout.row_width());
   pending_capacity_ =
       static_cast<uint32_t>(ctx_.cfg.dds().transitions_per_message() + worker_->num_envs() - 1);
@@ -71,7 +76,8 @@ void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg) {
 }
 
 void RolloutService::on_status(const cimarl_msg_Status& msg) {
-  const dds::DropReason reason = dds::validate(msg, ctx_.identity);
+  const dds::DropReason reason =
+      dds::validate(msg, ctx_.identity, static_cast<uint32_t>(ctx_.metric_names.size()));
   if (reason != dds::DropReason::kNone) {
     drops_.count(
         reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
@@ -150,22 +156,30 @@ bool RolloutService::poll(std::chrono::nanoseconds wait, const std::atomic<bool>
   rows_to_arrays(step_rows_.data(), n, ctx_.layout, pending_count_, pending_);
   pending_count_ += n;
   env_steps_ += n;
+  const size_t n_metrics = ctx_.metric_names.size();
   for (const auto& ep : worker_->finished()) {
     ++episodes_;
-    const double cov = coverage_index_ >= 0 ? ep.metrics[coverage_index_] : 0.0;
-    const double dist = distance_index_ >= 0 ? ep.metrics[distance_index_] : 0.0;
     if (recent_return_.size() < kRecentEpisodes) {
       recent_return_.push_back(ep.episode_return);
-      recent_coverage_.push_back(cov);
-      recent_distance_.push_back(dist);
+      recent_metrics_.insert(recent_metrics_.end(), ep.metrics.begin(), ep.metrics.end());
     } else {
       recent_return_[recent_next_] = ep.episode_return;
-      recent_coverage_[recent_next_] = cov;
-      recent_distance_[recent_next_] = dist;
+      std::copy(ep.metrics.begin(), ep.metrics.end(),
+                recent_metrics_.begin() + static_cast<std::ptrdiff_t>(recent_next_ * n_metrics));
       recent_next_ = (recent_next_ + 1) % kRecentEpisodes;
     }
   }
   return true;
+}
+
+void RolloutService::recent_metric_means(double* out) const {
+  const size_t n_metrics = ctx_.metric_names.size();
+  const size_t episodes = recent_return_.size();
+  for (size_t k = 0; k < n_metrics; ++k) {
+    double sum = 0;
+    for (size_t e = 0; e < episodes; ++e) sum += recent_metrics_[e * n_metrics + k];
+    out[k] = episodes == 0 ? 0.0 : sum / episodes;
+  }
 }
 
 bool RolloutService::flush(const std::atomic<bool>& stop) { return publish_pending(stop, 0); }
@@ -179,8 +193,8 @@ void RolloutService::publish_status() {
   s.queue_depth = pending_count_;
   s.write_timeouts = transitions_writer_.timeouts();
   s.episode_return = mean(recent_return_);
-  s.episode_coverage = mean(recent_coverage_);
-  s.episode_distance = mean(recent_distance_);
+  recent_metric_means(status_metrics_.data());
+  s.episode_metrics = dds::borrow_sequence(status_metrics_.data(), status_metrics_.size());
   fill_drops(drops_, s);
   status_.publish();
   last_status_s_ = monotonic_seconds();
@@ -209,8 +223,8 @@ RolloutCounters RolloutService::counters() const {
   c.weights_received = weights_received_;
   c.has_weights = has_weights_;
   c.recent_return = mean(recent_return_);
-  c.recent_coverage = mean(recent_coverage_);
-  c.recent_distance = mean(recent_distance_);
+  c.recent_metrics.resize(ctx_.metric_names.size());
+  recent_metric_means(c.recent_metrics.data());
   return c;
 }
 

@@ -32,7 +32,9 @@ struct RolloutCounters {
   uint64_t policy_version = 0;  // of the actors acting now
   uint64_t weights_received = 0;
   bool has_weights = false;
-  double recent_return = 0, recent_coverage = 0, recent_distance = 0;  // last 100 episodes
+  double recent_return = 0;  // over the last 100 episodes
+  std::vector<double>
+      recent_metrics;  // the same episodes, per name of ServiceContext::metric_names
 };
 
 class RolloutService {
@@ -58,6 +60,8 @@ class RolloutService {
   void on_weights(const cimarl_msg_PolicyWeights& msg);
   void on_status(const cimarl_msg_Status& msg);
   bool may_publish(uint32_t rows) const;
+  // Means of each metric over the recent episodes into out[metric].
+  void recent_metric_means(double* out) const;
   // max_attempts 0: retry timed-out writes until `stop`.
   bool publish_pending(const std::atomic<bool>& stop, int max_attempts);
 
@@ -85,9 +89,10 @@ class RolloutService {
 
   uint64_t env_steps_ = 0, episodes_ = 0, published_ = 0, messages_ = 0, weights_received_ = 0;
   bool has_weights_ = false;
-  std::vector<double> recent_return_, recent_coverage_, recent_distance_;
+  // The last episodes (up to 100) of every env: returns, and metrics [episode][metric].
+  std::vector<double> recent_return_, recent_metrics_;
   size_t recent_next_ = 0;
-  int coverage_index_ = -1, distance_index_ = -1;
+  std::vector<double> status_metrics_;  // their means, borrowed by the Status message
   double last_status_s_ = 0;
 };
 

@@ -109,11 +109,7 @@ void print_machine(const std::string& command) {
 void run_update(const UpdateArgs& a, const std::string& command) {
   auto cfg = bench_config(a.algorithm, a.scenario, a.threads);
   cfg.mutable_train()->set_batch_size(a.batch);
-  sim::EnvOptions eo;
-  eo.scenario = a.scenario;
-  eo.num_envs = 256;
-  auto env = sim::make_env(eo);
-  const sim::EnvSpec spec = env->spec();
+  const sim::EnvSpec spec = sim::scenario_spec(cfg);
   const TransitionLayout layout{spec.n_agents, spec.obs_dim, spec.act_dim};
   auto algo = make_algorithm(cfg, layout);
   // Batches of plausible values: uniform in [-1, 1], actions as probability vectors.
@@ -158,23 +154,23 @@ void run_train_bench(const TrainArgs& a, const std::string& command) {
   opt.write_files = false;
   Trainer trainer(cfg, opt);
   // Untimed: fill the replay to the warm-up size, so the timed episodes all update.
-  sim::EnvOptions eo;
-  eo.scenario = a.scenario;
-  const int episode_length = sim::make_env(eo)->spec().episode_length;
+  const int episode_length = sim::scenario_spec(cfg).episode_length;
   const int64_t warmup_episodes =
       (static_cast<int64_t>(cfg.train().batch_size()) * episode_length) / episode_length + 1;
   trainer.run(warmup_episodes);
   const int64_t updates0 = trainer.algorithm().updates();
+  const int64_t steps0 = trainer.env_steps();
   const auto t0 = std::chrono::steady_clock::now();
   trainer.run(warmup_episodes + a.episodes);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const int64_t updates = trainer.algorithm().updates() - updates0;
+  // Counted, not episodes x length: episodes may end early in other simulators.
+  const int64_t env_steps = trainer.env_steps() - steps0;
   print_machine(command);
   std::printf(
       "%s on %s: %d training episodes (%lld env steps, %lld update rounds) in %.3f s: "
       "%.0f episodes/s, %.2f s per 1000 episodes\n",
-      a.algorithm.c_str(), a.scenario.c_str(), a.episodes,
-      static_cast<long long>(static_cast<int64_t>(a.episodes) * episode_length),
+      a.algorithm.c_str(), a.scenario.c_str(), a.episodes, static_cast<long long>(env_steps),
       static_cast<long long>(updates), s, a.episodes / s, 1000 * s / a.episodes);
   if (a.json) {
     const nlohmann::json j = {{"benchmark", "train"},

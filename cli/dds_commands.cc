@@ -14,7 +14,6 @@
 #include "actor/rollout_service.h"
 #include "cli/commands.h"
 #include "cli/launch.h"
-#include "sim/env.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
 #include "common/dds/dds_config.h"
@@ -23,6 +22,7 @@
 #include "learner/learner_service.h"
 #include "learner/service_context.h"
 #include "replay/replay_service.h"
+#include "sim/env.h"
 
 namespace cimarl::cli {
 namespace {

@@ -76,7 +76,8 @@ struct StatusKey {
 };
 
 struct StatusCopy {
-  cimarl_msg_Status msg{};  // strings cleared: only numbers are kept
+  cimarl_msg_Status msg{};              // strings and sequences cleared: only numbers are kept
+  std::vector<double> episode_metrics;  // msg.episode_metrics, copied
   double received_s = 0;
 };
 
@@ -110,6 +111,7 @@ class Launcher {
   std::string config_path_;
   std::vector<Child> children_;
   std::unique_ptr<ServiceContext> ctx_;
+  sim::EnvSpec scenario_spec_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Reader<cimarl_msg_Status>> status_reader_;
   std::map<StatusKey, StatusCopy> statuses_;
@@ -217,7 +219,8 @@ void Launcher::reap(bool restart) {
 void Launcher::take_statuses() {
   const double now = monotonic_seconds();
   status_reader_->take([&](const cimarl_msg_Status& m) {
-    const dds::DropReason reason = dds::validate(m, ctx_->identity);
+    const dds::DropReason reason =
+        dds::validate(m, ctx_->identity, static_cast<uint32_t>(ctx_->metric_names.size()));
     if (reason != dds::DropReason::kNone) {
       drops_.count(reason, std::string("topic cimarl/status, role ") + (m.role ? m.role : "?"));
       return;
@@ -225,13 +228,17 @@ void Launcher::take_statuses() {
     StatusCopy& copy = statuses_[{m.role, m.instance_id, m.process_id}];
     copy.msg = m;
     copy.msg.run_id = copy.msg.experiment = copy.msg.role = nullptr;
+    copy.episode_metrics.assign(m.episode_metrics._buffer,
+                                m.episode_metrics._buffer + m.episode_metrics._length);
+    copy.msg.episode_metrics = {};
     copy.received_s = now;
   });
 }
 
 nlohmann::json Launcher::combined() const {
   uint64_t env_steps = 0, episodes = 0, published = 0;
-  double ret = 0, cov = 0;
+  double ret = 0;
+  std::vector<double> metrics(ctx_->metric_names.size(), 0.0);
   int reporting = 0;
   const cimarl_msg_Status* replay = nullptr;
   const cimarl_msg_Status* learner = nullptr;
@@ -241,7 +248,7 @@ nlohmann::json Launcher::combined() const {
                       drops_.count_of(dds::DropReason::kBadSize),
                       drops_.count_of(dds::DropReason::kNonFinite),
                       drops_.count_of(dds::DropReason::kBadChecksum)};
-  std::map<uint64_t, std::pair<double, const cimarl_msg_Status*>> latest_worker;
+  std::map<uint64_t, std::pair<double, const StatusCopy*>> latest_worker;
   for (const auto& [key, s] : statuses_) {
     const cimarl_msg_Status& m = s.msg;
     drop[0] += m.dropped_foreign_run;
@@ -254,7 +261,7 @@ nlohmann::json Launcher::combined() const {
       episodes += m.episodes;
       published += m.transitions_published;
       auto& lw = latest_worker[key.instance_id];
-      if (s.received_s > lw.first) lw = {s.received_s, &m};
+      if (s.received_s > lw.first) lw = {s.received_s, &s};
     } else if (key.role == "replay" && s.received_s > replay_t) {
       replay = &m;
       replay_t = s.received_s;
@@ -264,9 +271,10 @@ nlohmann::json Launcher::combined() const {
     }
   }
   for (const auto& [id, lw] : latest_worker) {
-    if (lw.second->episodes == 0) continue;
-    ret += lw.second->episode_return;
-    cov += lw.second->episode_coverage;
+    if (lw.second->msg.episodes == 0) continue;
+    ret += lw.second->msg.episode_return;
+    const std::vector<double>& reported = lw.second->episode_metrics;
+    for (size_t k = 0; k < reported.size() && k < metrics.size(); ++k) metrics[k] += reported[k];
     ++reporting;
   }
   int worker_restarts = 0, replay_restarts = 0, learner_restarts = 0;
@@ -297,7 +305,10 @@ nlohmann::json Launcher::combined() const {
                      {"max", learner ? learner->policy_lag_max : 0}};
   j["learner_wait_fraction"] = learner ? learner->wait_fraction : 0.0;
   j["episode_return"] = reporting > 0 ? ret / reporting : 0.0;
-  j["episode_coverage"] = reporting > 0 ? cov / reporting : 0.0;
+  // One key per metric of the scenario: episode_coverage, episode_distance, ...
+  for (size_t k = 0; k < metrics.size(); ++k) {
+    j["episode_" + ctx_->metric_names[k]] = reporting > 0 ? metrics[k] / reporting : 0.0;
+  }
   j["worker_restarts"] = worker_restarts;
   j["replay_restarts"] = replay_restarts;
   j["learner_restarts"] = learner_restarts;
@@ -319,15 +330,19 @@ void Launcher::print_progress(const nlohmann::json& s, bool final_line) {
   const double sps = (steps >= last_env_steps_ ? steps - last_env_steps_ : 0) / dt;
   const double ups = (updates >= last_updates_ ? updates - last_updates_ : 0) / dt;
   const bool tty = isatty(STDERR_FILENO) != 0;
+  const int shown_index = sim::metric_index(scenario_spec_, cfg_.train().progress_metric(),
+                                            "train.progress_metric", "launch");
+  const std::string shown = shown_index >= 0 ? scenario_spec_.metric_names[shown_index] : "";
   std::fprintf(stderr,
                "%s[launch] ep %llu/%lld | %.0f steps/s | %.1f upd/s | lag p50 %llu p90 %llu | "
-               "replay %llu | return %.2f | coverage %.2f | restarts %d/%d/%d%s",
+               "replay %llu | return %.2f | %s %.2f | restarts %d/%d/%d%s",
                tty ? "\r" : "", static_cast<unsigned long long>(s["episodes"].get<uint64_t>()),
                static_cast<long long>(cfg_.train().episodes()), sps, ups,
                static_cast<unsigned long long>(s["policy_lag"]["p50"].get<uint64_t>()),
                static_cast<unsigned long long>(s["policy_lag"]["p90"].get<uint64_t>()),
                static_cast<unsigned long long>(s["replay_size"].get<uint64_t>()),
-               s["episode_return"].get<double>(), s["episode_coverage"].get<double>(),
+               s["episode_return"].get<double>(), shown.empty() ? "-" : shown.c_str(),
+               shown.empty() ? 0.0 : s["episode_" + shown].get<double>(),
                s["worker_restarts"].get<int>(), s["replay_restarts"].get<int>(),
                s["learner_restarts"].get<int>(), (final_line || !tty) ? "\n" : "   ");
   std::fflush(stderr);
@@ -369,6 +384,7 @@ int Launcher::run() {
   config_path_ = run_dir_ + "/config.pbtxt";
   write_file_atomic(config_path_, to_text(cfg_));
   ctx_ = std::make_unique<ServiceContext>(make_service_context(cfg_));
+  scenario_spec_ = sim::scenario_spec(cfg_);
   dds::ParticipantOptions po;
   po.domain_id = cfg_.dds().domain();
   po.config_file = cfg_.dds().config_file();
@@ -457,11 +473,8 @@ int Launcher::run() {
       static_cast<unsigned long long>(last["env_steps"].get<uint64_t>()),
       static_cast<long long>(algorithm->updates()), last["worker_restarts"].get<int>(),
       used.c_str());
-  std::printf(
-      "eval over %d episodes (seed %lld, no exploration): coverage %.3f +- %.3f, "
-      "distance %.3f +- %.3f, return %.3f\n",
-      r.episodes, static_cast<long long>(args_.eval_seed), r.coverage_mean, r.coverage_std,
-      r.distance_mean, r.distance_std, r.return_mean);
+  std::printf("eval over %d episodes (seed %lld, no exploration): %s\n", r.episodes,
+              static_cast<long long>(args_.eval_seed), describe_metrics(r).c_str());
   std::printf("%s\n", to_json(r).c_str());
   std::fflush(stdout);
   return reached ? 0 : 130;

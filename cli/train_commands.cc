@@ -96,9 +96,7 @@ void run_eval(const EvalArgs& a, CommandContext& ctx) {
   std::string used;
   const proto::Checkpoint ckpt = read_checkpoint_or_run(a.checkpoint, &used);
   const config::ExperimentConfig cfg = config_of(ckpt, used);
-  sim::EnvOptions probe_opt;
-  probe_opt.scenario = cfg.scenario();
-  const sim::EnvSpec spec = sim::make_env(probe_opt)->spec();
+  const sim::EnvSpec spec = sim::scenario_spec(cfg);  // shapes only: no world is built
   auto algorithm = make_algorithm(cfg, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
   algorithm->load(ckpt.learner());
   const EvalResult r =
@@ -106,11 +104,8 @@ void run_eval(const EvalArgs& a, CommandContext& ctx) {
   std::printf("checkpoint %s (%s on %s, %lld training episodes)\n", used.c_str(),
               cfg.algorithm().c_str(), cfg.scenario().c_str(),
               static_cast<long long>(ckpt.episodes()));
-  std::printf(
-      "eval over %d episodes (seed %lld, no exploration): coverage %.3f +- %.3f, "
-      "distance %.3f +- %.3f, return %.3f\n",
-      r.episodes, static_cast<long long>(a.seed), r.coverage_mean, r.coverage_std, r.distance_mean,
-      r.distance_std, r.return_mean);
+  std::printf("eval over %d episodes (seed %lld, no exploration): %s\n", r.episodes,
+              static_cast<long long>(a.seed), describe_metrics(r).c_str());
   if (a.json) std::printf("%s\n", to_json(r).c_str());
   ctx.exit_code = 0;
 }

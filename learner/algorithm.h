@@ -50,4 +50,8 @@ class Algorithm {
 std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
                                           const TransitionLayout& layout);
 
+// What make_algorithm(cfg, layout)->batches_per_round() returns, without building the
+// networks (the replay service sizes its rate limiter with it).
+int batches_per_round(const config::ExperimentConfig& cfg, const TransitionLayout& layout);
+
 }  // namespace cimarl

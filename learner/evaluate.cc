@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
@@ -11,15 +12,7 @@ namespace cimarl {
 namespace {
 
 constexpr uint64_t kEvalStreamBase = 1ull << 48;  // far from every training stream
-
-int metric_index(const sim::EnvSpec& spec, const std::string& name) {
-  const auto it = std::find(spec.metric_names.begin(), spec.metric_names.end(), name);
-  if (it == spec.metric_names.end()) {
-    throw std::invalid_argument("scenario '" + spec.scenario + "' reports no metric '" + name +
-                                "'");
-  }
-  return static_cast<int>(it - spec.metric_names.begin());
-}
+constexpr int kNotCounted = -1;
 
 void mean_std(const std::vector<double>& v, double* mean, double* std) {
   double s = 0;
@@ -32,40 +25,68 @@ void mean_std(const std::vector<double>& v, double* mean, double* std) {
 
 }  // namespace
 
+const MetricStat* EvalResult::metric(const std::string& name) const {
+  for (const MetricStat& m : metrics) {
+    if (m.name == name) return &m;
+  }
+  return nullptr;
+}
+
 EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& policy_block,
-                    int episodes, uint64_t seed) {
+                    int episodes, uint64_t seed, const sim::MakeEnvFn& make_env) {
   if (episodes <= 0) throw std::invalid_argument("--episodes must be > 0");
   sim::EnvOptions eo = sim::env_options(cfg);
   eo.threads = 1;
   eo.num_envs = std::min(episodes, 100);
   eo.seed = seed;
   eo.stream_base = kEvalStreamBase;
-  auto env = sim::make_env(eo);
+  auto env = make_env ? make_env(eo) : sim::make_env(eo);
   const sim::EnvSpec spec = env->spec();
-  const int coverage = metric_index(spec, "coverage"), distance = metric_index(spec, "distance");
+  const size_t n_metrics = spec.metric_names.size();
   PolicyShape ps{spec.n_agents, spec.obs_dim, spec.act_dim, cfg.network().hidden(),
                  cfg.network().layers()};
   ps.action_mode = action_mode_for(cfg.algorithm());  // maac: one-hot argmax when evaluating
   RolloutWorker worker(std::move(env), ps, cfg.train().gumbel_temperature(),
                        Rng::derive(seed, kEvalStreamBase - 1));
   worker.set_policy(policy_block, 0);
-  std::vector<float> rows(static_cast<size_t>(worker.num_envs()) * worker.layout().row_width());
-  std::vector<double> cov, dist, ret;
-  while (static_cast<int>(cov.size()) < episodes) {
+  const int m = worker.num_envs();
+  std::vector<float> rows(static_cast<size_t>(m) * worker.layout().row_width());
+  // Episodes are numbered in the order they start: all envs start at step 0 (envs in
+  // order), then each env that ends one starts the next, in env order within a step.
+  // Only the first `episodes` numbers are kept; results go to their number's slot.
+  std::vector<int> slot_of_env(static_cast<size_t>(m));
+  int started = 0;
+  for (int e = 0; e < m; ++e) slot_of_env[e] = started < episodes ? started++ : kNotCounted;
+  std::vector<double> ret(static_cast<size_t>(episodes));
+  std::vector<double> metric(static_cast<size_t>(episodes) * n_metrics);  // [slot][metric]
+  int done = 0;
+  while (done < episodes) {
     worker.step(rows.data(), /*exploring=*/false);
     for (const auto& ep : worker.finished()) {
-      if (static_cast<int>(cov.size()) == episodes) break;
-      cov.push_back(ep.metrics[coverage]);
-      dist.push_back(ep.metrics[distance]);
-      ret.push_back(ep.episode_return);
+      int& slot = slot_of_env[static_cast<size_t>(ep.env)];
+      if (slot != kNotCounted) {
+        ret[slot] = ep.episode_return;
+        std::copy(ep.metrics.begin(), ep.metrics.end(), metric.begin() + slot * n_metrics);
+        ++done;
+      }
+      slot = started < episodes ? started++ : kNotCounted;  // the episode it starts now
     }
   }
   EvalResult r;
   r.scenario = cfg.scenario();
   r.algorithm = cfg.algorithm();
   r.episodes = episodes;
-  mean_std(cov, &r.coverage_mean, &r.coverage_std);
-  mean_std(dist, &r.distance_mean, &r.distance_std);
+  std::vector<double> values(static_cast<size_t>(episodes));
+  for (size_t k = 0; k < n_metrics; ++k) {
+    for (int i = 0; i < episodes; ++i) values[i] = metric[i * n_metrics + k];
+    MetricStat stat{spec.metric_names[k]};
+    mean_std(values, &stat.mean, &stat.std);
+    r.metrics.push_back(stat);
+  }
+  if (const MetricStat* c = r.metric("coverage"))
+    r.coverage_mean = c->mean, r.coverage_std = c->std;
+  if (const MetricStat* d = r.metric("distance"))
+    r.distance_mean = d->mean, r.distance_std = d->std;
   double unused;
   mean_std(ret, &r.return_mean, &unused);
   return r;
@@ -75,10 +96,23 @@ std::string to_json(const EvalResult& r) {
   std::ostringstream os;
   os.precision(6);
   os << "{\"scenario\": \"" << r.scenario << "\", \"algorithm\": \"" << r.algorithm
-     << "\", \"episodes\": " << r.episodes << ", \"coverage_mean\": " << r.coverage_mean
-     << ", \"coverage_std\": " << r.coverage_std << ", \"distance_mean\": " << r.distance_mean
-     << ", \"distance_std\": " << r.distance_std << ", \"return_mean\": " << r.return_mean << "}";
+     << "\", \"episodes\": " << r.episodes;
+  for (const MetricStat& m : r.metrics) {
+    os << ", \"" << m.name << "_mean\": " << m.mean << ", \"" << m.name << "_std\": " << m.std;
+  }
+  os << ", \"return_mean\": " << r.return_mean << "}";
   return os.str();
+}
+
+std::string describe_metrics(const EvalResult& r) {
+  std::string out;
+  char buf[128];
+  for (const MetricStat& m : r.metrics) {
+    std::snprintf(buf, sizeof(buf), "%.3f +- %.3f, ", m.mean, m.std);
+    out += m.name + " " + buf;
+  }
+  std::snprintf(buf, sizeof(buf), "return %.3f", r.return_mean);
+  return out + buf;
 }
 
 }  // namespace cimarl

@@ -1,5 +1,5 @@
 // The evaluation protocol of SCENARIOS.md: exploration off (softmax of the logits), a
-// fixed number of test episodes, coverage and distance at the last step of each.
+// fixed number of test episodes, the scenario's metrics at the last step of each.
 #pragma once
 
 #include <cstdint>
@@ -8,25 +8,45 @@
 
 #include "common/proto/config.pb.h"
 #include "learner/nn/mlp.h"
+#include "sim/env.h"
 
 namespace cimarl {
+
+struct MetricStat {
+  std::string name;  // one of the scenario's metric names
+  double mean = 0, std = 0;
+};
 
 struct EvalResult {
   std::string scenario;
   std::string algorithm;
   int episodes = 0;
+  std::vector<MetricStat> metrics;  // the scenario's, in the order of its metric names
+  double return_mean = 0;
+  // Copies of metrics "coverage" and "distance" when the scenario has them (the particle
+  // tasks), 0 otherwise; kept for the callers written before metrics had names.
   double coverage_mean = 0, coverage_std = 0;
   double distance_mean = 0, distance_std = 0;
-  double return_mean = 0;
+
+  // The metric called `name`, or nullptr.
+  const MetricStat* metric(const std::string& name) const;
 };
 
 // Runs `episodes` test episodes of cfg.scenario() with the actors in `policy_block` on
-// random streams of `seed` that training never uses.
+// random streams of `seed` that training never uses. The episodes are the first
+// `episodes` to start (by step, then env index), not the first to end, so that short
+// episodes are not favoured where episodes end at different steps. `make_env`: empty
+// means sim::make_env.
 EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& policy_block,
-                    int episodes, uint64_t seed);
+                    int episodes, uint64_t seed, const sim::MakeEnvFn& make_env = {});
 
-// One JSON object with keys scenario, algorithm, episodes, coverage_mean, coverage_std,
-// distance_mean, distance_std (and return_mean).
+// One JSON object with keys scenario, algorithm, episodes, then M_mean and M_std for each
+// metric M of the scenario (coverage_mean, coverage_std, distance_mean, distance_std for
+// the particle tasks), then return_mean.
 std::string to_json(const EvalResult& r);
+
+// "coverage 0.512 +- 0.100, distance 1.234 +- 0.456, return -12.345": the metrics and the
+// mean return as the eval commands print them.
+std::string describe_metrics(const EvalResult& r);
 
 }  // namespace cimarl

@@ -57,7 +57,8 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
     if (!std::filesystem::exists(options_.run_dir + "/config.pbtxt")) {
       write_file_atomic(options_.run_dir + "/config.pbtxt", to_text(ctx_.cfg));
     }
-    csv_ = std::make_unique<MetricsCsv>(options_.run_dir + "/metrics.csv", algorithm_->metrics());
+    csv_ = std::make_unique<MetricsCsv>(options_.run_dir + "/metrics.csv", ctx_.metric_names,
+                                        algorithm_->metrics());
   }
   start_s_ = last_checkpoint_s_ = last_batch_s_ = monotonic_seconds();
 }
@@ -173,7 +174,8 @@ void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
 }
 
 void LearnerService::on_status(const cimarl_msg_Status& msg) {
-  const dds::DropReason reason = dds::validate(msg, ctx_.identity);
+  const dds::DropReason reason =
+      dds::validate(msg, ctx_.identity, static_cast<uint32_t>(ctx_.metric_names.size()));
   if (reason != dds::DropReason::kNone) {
     drops_.count(
         reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
@@ -184,8 +186,8 @@ void LearnerService::on_status(const cimarl_msg_Status& msg) {
   r.episodes = std::max<int64_t>(r.episodes, static_cast<int64_t>(msg.episodes));
   r.env_steps = std::max<int64_t>(r.env_steps, static_cast<int64_t>(msg.env_steps));
   r.episode_return = msg.episode_return;
-  r.coverage = msg.episode_coverage;
-  r.distance = msg.episode_distance;
+  r.metrics.assign(msg.episode_metrics._buffer,
+                   msg.episode_metrics._buffer + msg.episode_metrics._length);
   const uint64_t version = algorithm_->policy().version();
   const uint64_t lag = version > msg.policy_version ? version - msg.policy_version : 0;
   if (lags_.size() < kLagWindow) {
@@ -247,19 +249,27 @@ int LearnerService::poll(std::chrono::nanoseconds wait) {
 void LearnerService::log_metrics() {
   const int64_t episodes = total_episodes();
   if (csv_ == nullptr || episodes < next_log_) return;
-  double ret = 0, cov = 0, dist = 0;
+  // Mean over the workers that reported episodes of each one's recent means.
+  EpisodeSummary summary{episodes,
+                         total_env_steps(),
+                         algorithm_->updates(),
+                         monotonic_seconds() - start_s_,
+                         0.0,
+                         std::vector<double>(ctx_.metric_names.size(), 0.0)};
   int n = 0;
   for (const auto& [key, r] : workers_) {
     if (r.episodes == 0) continue;
-    ret += r.episode_return;
-    cov += r.coverage;
-    dist += r.distance;
+    summary.episode_return += r.episode_return;
+    for (size_t k = 0; k < r.metrics.size() && k < summary.metrics.size(); ++k) {
+      summary.metrics[k] += r.metrics[k];
+    }
     ++n;
   }
-  if (n > 0) ret /= n, cov /= n, dist /= n;
-  csv_->write({episodes, total_env_steps(), algorithm_->updates(), monotonic_seconds() - start_s_,
-               ret, cov, dist},
-              algorithm_->metrics());
+  if (n > 0) {
+    summary.episode_return /= n;
+    for (double& m : summary.metrics) m /= n;
+  }
+  csv_->write(summary, algorithm_->metrics());
   while (next_log_ <= episodes) next_log_ += ctx_.cfg.train().log_every_episodes();
 }
 

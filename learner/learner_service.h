@@ -68,7 +68,8 @@ class LearnerService {
  private:
   struct WorkerReport {
     int64_t episodes = 0, env_steps = 0;
-    double episode_return = 0, coverage = 0, distance = 0;
+    double episode_return = 0;
+    std::vector<double> metrics;  // per name of ServiceContext::metric_names; empty: none yet
   };
   void resume_from_checkpoint();
   void ensure_requests();

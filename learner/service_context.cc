@@ -32,9 +32,8 @@ ServiceContext make_service_context(const config::ExperimentConfig& cfg) {
   }
   ServiceContext ctx;
   ctx.cfg = cfg;
-  sim::EnvOptions probe;
-  probe.scenario = cfg.scenario();
-  const sim::EnvSpec spec = sim::make_env(probe)->spec();
+  // Shapes and metric names only: no role but the worker builds a world.
+  const sim::EnvSpec spec = sim::scenario_spec(cfg);
   ctx.layout = TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim};
   ctx.shape = dds::TransitionShape{static_cast<uint32_t>(spec.n_agents),
                                    static_cast<uint32_t>(spec.obs_dim),
@@ -45,8 +44,7 @@ ServiceContext make_service_context(const config::ExperimentConfig& cfg) {
   ctx.identity = dds::RunIdentity{cfg.dds().run_id(), dds::experiment_fingerprint(ctx.experiment)};
   ctx.episode_length = spec.episode_length;
   ctx.metric_names = spec.metric_names;
-  ctx.batches_per_round =
-      make_algorithm(cfg, ctx.layout)->batches_per_round() * cfg.train().updates_per_round();
+  ctx.batches_per_round = batches_per_round(cfg, ctx.layout) * cfg.train().updates_per_round();
   ctx.warmup = cfg.train().warmup_transitions() >= 0
                    ? cfg.train().warmup_transitions()
                    : static_cast<int64_t>(cfg.train().batch_size()) * spec.episode_length;

@@ -48,7 +48,8 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
   load_rng(ckpt.rngs(), "rollout", worker_->rng());
   load_rng(ckpt.rngs(), "sample", sample_rng_);
   worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
-  worker_->restart_from_boundary({ckpt.env_rng().begin(), ckpt.env_rng().end()});
+  worker_->resume({{ckpt.env_rng().begin(), ckpt.env_rng().end()},
+                   {ckpt.env_episodes().begin(), ckpt.env_episodes().end()}});
   const std::string snap = replay_snapshot_path(opt_.run_dir);
   bool restored = false;
   if (std::filesystem::exists(snap)) {
@@ -77,7 +78,8 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
 
 void Trainer::init(const config::ExperimentConfig& cfg) {
   cfg_ = cfg;
-  auto env = sim::make_env(sim::env_options(cfg));
+  auto env =
+      opt_.make_env ? opt_.make_env(sim::env_options(cfg)) : sim::make_env(sim::env_options(cfg));
   const sim::EnvSpec spec = env->spec();
   const TransitionLayout layout{spec.n_agents, spec.obs_dim, spec.act_dim};
   PolicyShape ps{spec.n_agents, spec.obs_dim, spec.act_dim, cfg.network().hidden(),
@@ -98,10 +100,9 @@ void Trainer::init(const config::ExperimentConfig& cfg) {
   batches_.assign(nb, std::vector<float>(static_cast<size_t>(bs) * layout.row_width()));
   for (auto& b : batches_) batch_ptrs_.push_back(b.data());
   indices_.resize(bs);
-  for (size_t i = 0; i < spec.metric_names.size(); ++i) {
-    if (spec.metric_names[i] == "coverage") coverage_index_ = static_cast<int>(i);
-    if (spec.metric_names[i] == "distance") distance_index_ = static_cast<int>(i);
-  }
+  sum_metrics_.assign(spec.metric_names.size(), 0.0);
+  progress_metric_ =
+      sim::metric_index(spec, cfg.train().progress_metric(), "train.progress_metric", "Trainer");
   next_log_ = cfg.train().log_every_episodes();
   next_checkpoint_ = cfg.train().checkpoint_every_episodes();
 }
@@ -131,13 +132,12 @@ void Trainer::step_once() {
   for (const auto& ep : worker_->finished()) {
     ++episodes_;
     sum_return_ += ep.episode_return;
-    const double cov = coverage_index_ >= 0 ? ep.metrics[coverage_index_] : 0.0;
-    sum_coverage_ += cov;
-    sum_distance_ += distance_index_ >= 0 ? ep.metrics[distance_index_] : 0.0;
+    for (size_t i = 0; i < sum_metrics_.size(); ++i) sum_metrics_[i] += ep.metrics[i];
     ++logged_episodes_;
     // Exponential averages over roughly the last 100 episodes for the progress line.
     recent_return_ += 0.01 * (ep.episode_return - recent_return_);
-    recent_coverage_ += 0.01 * (cov - recent_coverage_);
+    const double shown = progress_metric_ >= 0 ? ep.metrics[progress_metric_] : 0.0;
+    recent_metric_ += 0.01 * (shown - recent_metric_);
   }
   maybe_update();
 }
@@ -151,11 +151,13 @@ void Trainer::run(int64_t total_episodes) {
   progress_steps_ = env_steps_;
   progress_updates_ = algorithm_->updates();
   if (opt_.write_files && csv_ == nullptr) {
-    csv_ = std::make_unique<MetricsCsv>(opt_.run_dir + "/metrics.csv", algorithm_->metrics());
+    csv_ = std::make_unique<MetricsCsv>(opt_.run_dir + "/metrics.csv",
+                                        worker_->env().spec().metric_names, algorithm_->metrics());
   }
   while (episodes_ < total_episodes) {
     step_once();
-    if (!worker_->at_episode_boundary()) continue;
+    // Episode counts change only in steps where some env ended an episode.
+    if (worker_->finished().empty()) continue;
     if (episodes_ >= next_log_) {
       log_metrics(false);
       while (next_log_ <= episodes_) next_log_ += cfg_.train().log_every_episodes();
@@ -179,10 +181,12 @@ void Trainer::run(int64_t total_episodes) {
 void Trainer::log_metrics(bool /*force*/) {
   if (csv_ == nullptr || logged_episodes_ == 0) return;
   const double n = static_cast<double>(logged_episodes_);
-  csv_->write({episodes_, env_steps_, algorithm_->updates(), seconds_since(start_), sum_return_ / n,
-               sum_coverage_ / n, sum_distance_ / n},
-              algorithm_->metrics());
-  sum_return_ = sum_coverage_ = sum_distance_ = 0;
+  EpisodeSummary s{episodes_,       env_steps_,  algorithm_->updates(), seconds_since(start_),
+                   sum_return_ / n, sum_metrics_};
+  for (double& m : s.metrics) m /= n;
+  csv_->write(s, algorithm_->metrics());
+  sum_return_ = 0;
+  std::fill(sum_metrics_.begin(), sum_metrics_.end(), 0.0);
   logged_episodes_ = 0;
 }
 
@@ -195,13 +199,15 @@ void Trainer::print_progress(bool final_line) {
     if (m.name == "intrinsic/global_raw") r_int = m.value;
   }
   const bool tty = isatty(STDERR_FILENO) != 0;
+  const std::string shown =
+      progress_metric_ >= 0 ? worker_->env().spec().metric_names[progress_metric_] : "";
   std::fprintf(stderr,
                "%s[train] %s %s | ep %lld/%lld | %.0f steps/s | %.1f upd/s | return %.2f | "
-               "coverage %.2f | r_int %.3f%s",
+               "%s %.2f | r_int %.3f%s",
                tty ? "\r" : "", cfg_.algorithm().c_str(), cfg_.scenario().c_str(),
                static_cast<long long>(episodes_), static_cast<long long>(cfg_.train().episodes()),
-               sps, ups, recent_return_, recent_coverage_, r_int,
-               (final_line || !tty) ? "\n" : "   ");
+               sps, ups, recent_return_, progress_metric_ >= 0 ? shown.c_str() : "-",
+               recent_metric_, r_int, (final_line || !tty) ? "\n" : "   ");
   std::fflush(stderr);
   last_progress_ = std::chrono::steady_clock::now();
   progress_steps_ = env_steps_;
@@ -221,15 +227,13 @@ proto::Checkpoint Trainer::make_checkpoint() const {
   algorithm_->save(c.mutable_learner());
   save_rng(c.mutable_rngs(), "rollout", worker_->rng());
   save_rng(c.mutable_rngs(), "sample", sample_rng_);
-  const auto& env_rng = worker_->boundary_env_rng();
-  c.mutable_env_rng()->Add(env_rng.begin(), env_rng.end());
+  const RolloutResumeState resume = worker_->resume_state();
+  c.mutable_env_rng()->Add(resume.env_rng.begin(), resume.env_rng.end());
+  c.mutable_env_episodes()->Add(resume.env_episodes.begin(), resume.env_episodes.end());
   return c;
 }
 
 void Trainer::save(bool with_replay) {
-  if (!worker_->at_episode_boundary()) {
-    throw std::logic_error("checkpoints are taken at episode boundaries only");
-  }
   make_dirs(checkpoint_dir(opt_.run_dir));
   if (with_replay) {
     write_file_atomic(replay_snapshot_path(opt_.run_dir),

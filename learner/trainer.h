@@ -24,6 +24,7 @@ struct TrainerOptions {
   bool progress = true;                     // live progress line on stderr
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT) to stop at the next boundary
   bool write_files = true;                  // false: no CSV, checkpoints or snapshot (tests)
+  sim::MakeEnvFn make_env;                  // empty: sim::make_env (tests give their own env)
 };
 
 class Trainer {
@@ -35,8 +36,10 @@ class Trainer {
           TrainerOptions options);
   ~Trainer();
 
-  // Trains until `total_episodes` episodes are done, or a stop is requested. Writes a
-  // checkpoint (and replay snapshot) at the end.
+  // Trains until `total_episodes` episodes are done, or a stop is requested. Episodes are
+  // counted as each env ends one: logging, checkpoints and the stop are looked at after
+  // every step in which some episode ended (all envs at once in the particle tasks).
+  // Writes a checkpoint (and replay snapshot) at the end.
   void run(int64_t total_episodes);
 
   // Trains exactly until the next update round has been done (tests of resume).
@@ -49,8 +52,10 @@ class Trainer {
   const config::ExperimentConfig& config() const { return cfg_; }
 
   proto::Checkpoint make_checkpoint() const;
-  // Writes the checkpoint for the current episode count (+ replay snapshot if asked).
+  // Writes the checkpoint for the current episode count (+ replay snapshot if asked). Envs
+  // in the middle of an episode begin it again when the run resumes.
   void save(bool with_replay);
+  const RolloutWorker& worker() const { return *worker_; }
 
  private:
   void init(const config::ExperimentConfig& cfg);
@@ -72,11 +77,13 @@ class Trainer {
   std::vector<std::vector<float>> batches_;
   std::vector<const float*> batch_ptrs_;
   std::vector<int64_t> indices_;
-  // Episode summaries since the last CSV line and over a recent window for progress.
-  double sum_return_ = 0, sum_coverage_ = 0, sum_distance_ = 0;
+  // Episode summaries since the last CSV line (per metric of the scenario) and over a
+  // recent window for progress (the train.progress_metric).
+  double sum_return_ = 0;
+  std::vector<double> sum_metrics_;
   int64_t logged_episodes_ = 0;
-  double recent_return_ = 0, recent_coverage_ = 0;
-  int coverage_index_ = -1, distance_index_ = -1;
+  double recent_return_ = 0, recent_metric_ = 0;
+  int progress_metric_ = -1;  // index in the scenario's metric names; -1: none
   std::unique_ptr<MetricsCsv> csv_;
   std::chrono::steady_clock::time_point start_, last_progress_;
   int64_t progress_steps_ = 0, progress_updates_ = 0;

@@ -7,9 +7,14 @@
 //   actions       [agent][env][act_dim]    float (one-hot or probability vectors)
 //   rewards       [agent][env]             float
 //   metrics       [env][metric]            double (valid where episode_done[env] is set)
+//
+// Each env ends its episodes on its own step (terminal state or time limit); consumers
+// count episodes per env and never assume the envs of a batch end together, although the
+// fixed-length particle tasks always do.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,10 +28,15 @@ namespace cimarl::sim {
 struct EnvSpec {
   std::string scenario;
   int n_agents = 0;
-  int obs_dim = 0;         // the same for every agent
-  int act_dim = 0;         // the same for every agent
-  int episode_length = 0;  // fixed length; no early termination in the particle tasks
-  std::vector<std::string> metric_names;  // e.g. {"coverage", "distance"}
+  int obs_dim = 0;  // the same for every agent
+  int act_dim = 0;  // the same for every agent
+  // The longest an episode lasts (its time limit); an env may end earlier. The particle
+  // tasks have no early end: their episodes all last exactly this.
+  int episode_length = 0;
+  // What the scenario measures at the end of each episode, by name, in the order of
+  // metrics(): {"coverage", "distance"} for the particle tasks; CSV columns, status and
+  // evaluation keys are made from these names.
+  std::vector<std::string> metric_names;
 };
 
 class VectorEnv {
@@ -58,20 +68,29 @@ class VectorEnv {
   // Steps taken in the current episode of each env.
   virtual const int32_t* episode_step() const = 0;
 
-  // The random streams of all envs, for checkpoints: restoring them at an episode
-  // boundary makes a resumed run draw the same episodes as an uninterrupted one.
-  virtual std::vector<uint64_t> rng_state() const { return {}; }
-  virtual void set_rng_state(const std::vector<uint64_t>& /*state*/) {}
+  // Each env's random stream, for checkpoints: restoring env e's stream as it was just
+  // before the reset that began its current episode, then resetting it, draws that
+  // episode again (actor/rollout.h keeps these per env). 0 words: nothing to save.
+  virtual int rng_words_per_env() const { return 0; }
+  // Copies env `env`'s stream into out[0, rng_words_per_env()); does not allocate (it is
+  // called at every episode end).
+  virtual void get_env_rng(int /*env*/, uint64_t* /*out*/) const {}
+  virtual void set_env_rng(int /*env*/, const uint64_t* /*words*/) {}
+
+  // All envs' streams, env-major (rng_words_per_env() words per env).
+  std::vector<uint64_t> rng_state() const;
+  // Throws std::invalid_argument unless `state` holds rng_words_per_env() words per env.
+  void set_rng_state(const std::vector<uint64_t>& state);
 };
 
 // Options for making an environment batch.
 struct EnvOptions {
   std::string scenario;
   int num_envs = 1;
-  uint64_t seed = 1;         // run seed; env k uses Rng::derive(seed, stream_base + k)
-  uint64_t stream_base = 0;  // distinct per worker so workers draw different episodes
-  int threads = 1;           // threads stepping the batch
-  std::string reward_variant;  // env.reward_variant (empty: the scenario's default)
+  uint64_t seed = 1;                // run seed; env k uses Rng::derive(seed, stream_base + k)
+  uint64_t stream_base = 0;         // distinct per worker so workers draw different episodes
+  int threads = 1;                  // threads stepping the batch
+  std::string reward_variant;       // env.reward_variant (empty: the scenario's default)
   std::string fidelity = "planar";  // env.fidelity (TurtleBot3 world)
 };
 
@@ -80,9 +99,26 @@ struct EnvOptions {
 // stream_base) afterwards.
 EnvOptions env_options(const config::ExperimentConfig& cfg);
 
-// Makes the batch for `options.scenario`; throws std::invalid_argument naming the
-// scenario and the known ones when it is unknown.
+// Makes the batch for `options.scenario` with the simulator that knows it; throws
+// std::invalid_argument naming the scenario and the known ones when it is unknown.
 std::unique_ptr<VectorEnv> make_env(const EnvOptions& options);
+
+// What make_env(options) would report as spec(), without building a world or loading a
+// simulator (the replay service and the learner need only shapes and metric names).
+// Throws std::invalid_argument as make_env does.
+EnvSpec scenario_spec(const EnvOptions& options);
+// scenario_spec(env_options(cfg)).
+EnvSpec scenario_spec(const config::ExperimentConfig& cfg);
+
+// How a caller builds env batches; empty means make_env. Tests pass their own to run the
+// trainer and the evaluation on a VectorEnv of theirs.
+using MakeEnvFn = std::function<std::unique_ptr<VectorEnv>(const EnvOptions&)>;
+
+// The index of metric `name` in spec.metric_names; an empty name means the first metric
+// (-1 when the scenario has none). Throws std::invalid_argument "<origin>: field <field> =
+// '<name>': scenario '<scenario>' reports no such metric (it reports: ...)" otherwise.
+int metric_index(const EnvSpec& spec, const std::string& name, const std::string& field,
+                 const std::string& origin);
 
 // Names of all scenarios make_env knows.
 std::vector<std::string> scenario_names();
@@ -91,9 +127,9 @@ std::vector<std::string> scenario_names();
 // (known: ...)" unless make_env knows `name`.
 void check_scenario(const std::string& name, const std::string& origin);
 
-// check_scenario, then the env section for that scenario (reward variant, fidelity):
-// throws std::invalid_argument "<origin>: field env.<name> = '<value>': ..." when the
-// scenario does not know a value.
+// check_scenario, then the env section for that scenario (reward variant, fidelity) and the
+// metric names the config refers to (train.progress_metric): throws std::invalid_argument
+// "<origin>: field <field> = '<value>': ..." when the scenario does not know a value.
 void check_env(const config::ExperimentConfig& cfg, const std::string& origin);
 
 }  // namespace cimarl::sim

@@ -18,6 +18,9 @@ inline dds_sequence_float borrow_sequence(const float* data, size_t n) {
 inline dds_sequence_octet borrow_sequence(const uint8_t* data, size_t n) {
   return {static_cast<uint32_t>(n), static_cast<uint32_t>(n), const_cast<uint8_t*>(data), false};
 }
+inline dds_sequence_double borrow_sequence(const double* data, size_t n) {
+  return {static_cast<uint32_t>(n), static_cast<uint32_t>(n), const_cast<double*>(data), false};
+}
 
 // The shapes every transition of an experiment has.
 struct TransitionShape {

@@ -1,5 +1,6 @@
 #include "common/dds/validation.h"
 
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -129,9 +130,20 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self) {
       r != DropReason::kNone) {
     return r;
   }
-  const double metrics[] = {msg.episode_return, msg.episode_coverage, msg.episode_distance};
-  for (const double m : metrics) {
-    if (!std::isfinite(m)) return DropReason::kNonFinite;
+  if (msg.episode_metrics._length > 0 && msg.episode_metrics._buffer == nullptr) {
+    return DropReason::kBadSize;
+  }
+  if (!std::isfinite(msg.episode_return)) return DropReason::kNonFinite;
+  for (uint32_t i = 0; i < msg.episode_metrics._length; ++i) {
+    if (!std::isfinite(msg.episode_metrics._buffer[i])) return DropReason::kNonFinite;
+  }
+  return DropReason::kNone;
+}
+
+DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint32_t n_metrics) {
+  if (const DropReason r = validate(msg, self); r != DropReason::kNone) return r;
+  if (msg.episode_metrics._length != 0 && msg.episode_metrics._length != n_metrics) {
+    return DropReason::kBadSize;
   }
   return DropReason::kNone;
 }

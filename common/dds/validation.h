@@ -61,7 +61,10 @@ DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
 // expected_num_params = 0 accepts any size.
 DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
                     uint32_t expected_num_params);
+// Any number of episode metrics (finite).
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self);
+// And episode_metrics empty or one value per name of the scenario's `n_metrics`.
+DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint32_t n_metrics);
 
 // Drop counters of one role; logs a warning the first time each reason occurs.
 class DropCounter {

@@ -133,21 +133,6 @@ void ParticleEnv::step_slice(const Action* actions, int begin, int end) {
   }
 }
 
-std::vector<uint64_t> ParticleEnv::rng_state() const {
-  std::vector<uint64_t> words(rngs_.size() * 4);
-  for (size_t e = 0; e < rngs_.size(); ++e) rngs_[e].get_state(&words[4 * e]);
-  return words;
-}
-
-void ParticleEnv::set_rng_state(const std::vector<uint64_t>& state) {
-  if (state.size() != rngs_.size() * 4) {
-    throw std::invalid_argument("ParticleEnv::set_rng_state: expected " +
-                                std::to_string(rngs_.size() * 4) + " words (4 per env), got " +
-                                std::to_string(state.size()));
-  }
-  for (size_t e = 0; e < rngs_.size(); ++e) rngs_[e].set_state(&state[4 * e]);
-}
-
 void ParticleEnv::set_state(int env, const double* agent_pos, const double* agent_vel,
                             const double* landmark_pos) {
   if (env < 0 || env >= num_envs()) {

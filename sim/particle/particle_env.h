@@ -30,10 +30,14 @@ class ParticleEnv final : public VectorEnv {
   const uint8_t* episode_done() const override { return episode_done_.data(); }
   const double* metrics() const override { return metrics_.data(); }
   const int32_t* episode_step() const override { return episode_step_.data(); }
-  // Four words of xoshiro256** state per env, env-major.
-  std::vector<uint64_t> rng_state() const override;
-  // Throws std::invalid_argument unless `state` holds 4 words per env.
-  void set_rng_state(const std::vector<uint64_t>& state) override;
+  // Four words of xoshiro256** state per env.
+  int rng_words_per_env() const override { return 4; }
+  void get_env_rng(int env, uint64_t* out) const override {
+    rngs_[static_cast<size_t>(env)].get_state(out);
+  }
+  void set_env_rng(int env, const uint64_t* words) override {
+    rngs_[static_cast<size_t>(env)].set_state(words);
+  }
 
   // step() with double actions [agent][env][5], as a double-precision reference records them.
   void step_f64(const double* actions);

@@ -11,7 +11,8 @@ namespace cimarl::sim::particle {
   X(sparse_spread)                   \
   X(sparse_domain)
 
-#define CIMARL_DECLARE_SCENARIO(name) std::unique_ptr<Scenario> make_##name##_scenario(const std::string& variant);
+#define CIMARL_DECLARE_SCENARIO(name) \
+  std::unique_ptr<Scenario> make_##name##_scenario(const std::string& variant);
 CIMARL_PARTICLE_SCENARIOS(CIMARL_DECLARE_SCENARIO)
 #undef CIMARL_DECLARE_SCENARIO
 

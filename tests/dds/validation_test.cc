@@ -116,6 +116,24 @@ TEST(DdsValidation, FingerprintDependsOnEveryField) {
   EXPECT_NE(f, experiment_fingerprint(changed));
 }
 
+TEST(DdsValidation, StatusEpisodeMetricsChecked) {
+  std::string run_id = "run-a";
+  cimarl_msg_Status st{};
+  st.run_id = const_cast<char*>(run_id.c_str());
+  st.fingerprint = 77;
+  EXPECT_EQ(validate(st, kSelf, 3), DropReason::kNone);  // no episodes run: no metrics
+  std::vector<double> metrics = {0.5, 0.1, 231.0};
+  st.episode_metrics = borrow_sequence(metrics.data(), metrics.size());
+  EXPECT_EQ(validate(st, kSelf, 3), DropReason::kNone);
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kBadSize);  // another scenario's metrics
+  EXPECT_EQ(validate(st, kSelf), DropReason::kNone);        // any count
+  metrics[2] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(validate(st, kSelf, 3), DropReason::kNonFinite);
+  st.episode_metrics._length = 0;
+  st.episode_return = std::nan("");
+  EXPECT_EQ(validate(st, kSelf, 3), DropReason::kNonFinite);
+}
+
 TEST(DdsValidation, SequenceTrackerCountsGapsRepeatsRestarts) {
   SequenceTracker tracker;
   EXPECT_EQ(tracker.observe(1, 0), 0u);

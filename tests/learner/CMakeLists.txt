@@ -10,7 +10,8 @@ cimarl_test(nn_test
 cimarl_test(learner_test
   SOURCES curiosity_test.cc checkpoint_test.cc actor_critic_test.cc
   LIBS cimarl_learner)
-cimarl_test(trainer_test SOURCES trainer_test.cc LIBS cimarl_trainer)
+cimarl_test(trainer_test SOURCES trainer_test.cc trainer_episodes_test.cc evaluate_test.cc
+  LIBS cimarl_trainer)
 # --- end algorithms -----------------------------------------------------------------------
 
 # --- maac: attention critic, policy loss, the algorithm ------------------------------------

@@ -1,5 +1,6 @@
 cimarl_test(sim_test
   SOURCES physics_test.cc scenarios_test.cc particle_env_test.cc parity_test.cc cli_test.cc
+          scenario_spec_test.cc
   LIBS cimarl_sim nlohmann_json::nlohmann_json)
 # cli_test runs the cimarl program.
 add_dependencies(sim_test cimarl)
