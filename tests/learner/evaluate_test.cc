@@ -48,8 +48,8 @@ TEST(Evaluate, KeepsTheFirstEpisodesToStartAndNamesTheMetrics) {
   const auto cfg = varied_config();
   const int kEpisodes = 150;  // more than the 100 envs evaluate runs
   const uint64_t kSeed = 9;
-  const EvalResult r = evaluate(cfg, untrained_policy(cfg, VariedLengthEnv::test_spec()),
-                                kEpisodes, kSeed, testing::varied_length_envs());
+  const EvalResult r = evaluate(cfg, untrained_policy(cfg, VariedLengthEnv::test_spec()), kEpisodes,
+                                kSeed, testing::varied_length_envs());
 
   // What evaluate should keep, from the envs' own streams: evaluate's envs are
   // Rng::derive(seed, 2^48 + e) for e < 100; each env's episodes follow one another, after
@@ -79,7 +79,9 @@ TEST(Evaluate, KeepsTheFirstEpisodesToStartAndNamesTheMetrics) {
   first_ended.resize(kEpisodes);
   auto length = [](const Episode& e) { return static_cast<double>(e.length); };
   auto mark = [](const Episode& e) { return e.mark; };
-  auto success = [](const Episode& e) { return e.length < VariedLengthEnv::kMaxLength ? 1.0 : 0.0; };
+  auto success = [](const Episode& e) {
+    return e.length < VariedLengthEnv::kMaxLength ? 1.0 : 0.0;
+  };
   // The test tells the two apart: the first to end are the short ones.
   ASSERT_LT(mean_of(first_ended, length), mean_of(first_started, length) - 0.5);
 
@@ -100,11 +102,10 @@ TEST(Evaluate, KeepsTheFirstEpisodesToStartAndNamesTheMetrics) {
   EXPECT_EQ(r.coverage_mean, 0.0);
 
   const std::string json = to_json(r);
-  for (const char* key : {"\"scenario\": \"test_varied_length\"", "\"episodes\": 150",
-                          "\"success_rate_mean\": ", "\"success_rate_std\": ",
-                          "\"collision_rate_mean\": ", "\"collision_rate_std\": ",
-                          "\"steps_to_goal_mean\": ", "\"steps_to_goal_std\": ",
-                          "\"return_mean\": "}) {
+  for (const char* key :
+       {"\"scenario\": \"test_varied_length\"", "\"episodes\": 150", "\"success_rate_mean\": ",
+        "\"success_rate_std\": ", "\"collision_rate_mean\": ", "\"collision_rate_std\": ",
+        "\"steps_to_goal_mean\": ", "\"steps_to_goal_std\": ", "\"return_mean\": "}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
   }
   EXPECT_EQ(json.find("coverage"), std::string::npos) << json;
@@ -120,9 +121,9 @@ TEST(Evaluate, ParticleJsonKeepsItsKeysInOrder) {
   EXPECT_EQ(r.distance_std, r.metric("distance")->std);
   const std::string json = to_json(r);
   size_t at = 0;
-  for (const char* key : {"\"scenario\"", "\"algorithm\"", "\"episodes\"", "\"coverage_mean\"",
-                          "\"coverage_std\"", "\"distance_mean\"", "\"distance_std\"",
-                          "\"return_mean\""}) {
+  for (const char* key :
+       {"\"scenario\"", "\"algorithm\"", "\"episodes\"", "\"coverage_mean\"", "\"coverage_std\"",
+        "\"distance_mean\"", "\"distance_std\"", "\"return_mean\""}) {
     const size_t found = json.find(key);
     ASSERT_NE(found, std::string::npos) << key << " in " << json;
     EXPECT_GE(found, at) << key << " out of order in " << json;
