@@ -137,6 +137,10 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
   require(t.batch_size() > 0, origin, "train.batch_size", t.batch_size(), "must be > 0");
   require(t.replay_capacity() >= t.batch_size(), origin, "train.replay_capacity",
           t.replay_capacity(), "must be >= train.batch_size");
+  require(t.eval_every_episodes() >= 0, origin, "train.eval_every_episodes",
+          t.eval_every_episodes(), "must be >= 0 (0: no evaluation during training)");
+  require(t.eval_during_episodes() > 0, origin, "train.eval_during_episodes",
+          t.eval_during_episodes(), "must be > 0");
   require(t.steps_per_update() > 0, origin, "train.steps_per_update", t.steps_per_update(),
           "must be > 0");
   require(t.gamma() >= 0 && t.gamma() <= 1, origin, "train.gamma", t.gamma(), "must be in [0, 1]");

@@ -62,6 +62,10 @@ class Trainer {
   void step_once();
   void maybe_update();
   void log_metrics(bool force);
+  // train.eval_every_episodes: evaluates the current policy into eval_metrics_.
+  void periodic_eval();
+  // The CSV's algorithm columns: the algorithm's metrics, then eval/* when evaluating.
+  std::vector<Metric> csv_columns() const;
   void print_progress(bool final_line);
 
   config::ExperimentConfig cfg_;
@@ -72,7 +76,8 @@ class Trainer {
   Rng sample_rng_;
   int64_t warmup_ = 0;
   int64_t episodes_ = 0, env_steps_ = 0, steps_since_update_ = 0;
-  int64_t next_log_ = 0, next_checkpoint_ = 0;
+  int64_t next_log_ = 0, next_checkpoint_ = 0, next_eval_ = 0;
+  std::vector<Metric> eval_metrics_;  // eval/episode, eval/<metric>..., eval/return
   std::vector<float> rows_;
   std::vector<std::vector<float>> batches_;
   std::vector<const float*> batch_ptrs_;

@@ -197,5 +197,43 @@ TEST(TrainerEpisodes, ProgressMetricMustBeOneTheScenarioReports) {
   }
 }
 
+// The paper's protocol during training: every eval_every_episodes episodes the current
+// policy is evaluated over eval_during_episodes episodes; the CSV carries the last result.
+TEST(TrainerEpisodes, PeriodicEvaluationGoesIntoTheMetricsCsv) {
+  const std::string dir = temp_run("trainer_periodic_eval");
+  auto cfg = varied_config();
+  cfg.mutable_train()->set_eval_every_episodes(10);
+  cfg.mutable_train()->set_eval_during_episodes(6);
+  Trainer t(cfg, options_in(dir));
+  t.run(31);
+  std::ifstream csv(dir + "/metrics.csv");
+  std::string line;
+  std::getline(csv, line);
+  const auto header = split(line);
+  auto column = [&](const std::string& name) {
+    for (size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    ADD_FAILURE() << "no column " << name << " in " << line;
+    return 0;
+  };
+  const int at = column("eval/episode"), success = column("eval/success_rate");
+  column("eval/collision_rate");
+  column("eval/steps_to_goal");
+  column("eval/return");
+  std::vector<double> eval_episodes;
+  while (std::getline(csv, line)) {
+    const auto row = split(line);
+    eval_episodes.push_back(std::stod(row[at]));
+    const double s = std::stod(row[success]);
+    EXPECT_GE(s, 0.0);
+    EXPECT_LE(s, 1.0);
+  }
+  ASSERT_FALSE(eval_episodes.empty());
+  // Row by row, the evaluation shown is the last one made: 0 (none yet), then >= 10, >= 20 ...
+  EXPECT_EQ(eval_episodes.front(), 0.0);
+  EXPECT_GE(eval_episodes.back(), 30.0);
+  for (size_t i = 1; i < eval_episodes.size(); ++i) EXPECT_GE(eval_episodes[i], eval_episodes[i - 1]);
+}
+
 }  // namespace
 }  // namespace cimarl
