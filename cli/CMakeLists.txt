@@ -5,3 +5,12 @@ target_link_libraries(cimarl PRIVATE cimarl_replay_service cimarl_learner_servic
 target_link_libraries(cimarl PRIVATE cimarl_trainer cimarl_dds cimarl_common cimarl_sim CLI11::CLI11 nlohmann_json::nlohmann_json
                       cimarl_warnings cimarl_opt)
 target_include_directories(cimarl PRIVATE ${PROJECT_SOURCE_DIR})
+# `cimarl experiment`: plans of runs, the process pool, results (depends on the command line
+# and file formats of train/eval only, not on the learner).
+cimarl_proto_library(cimarl_experiment_proto cli/proto/experiment.proto)
+cimarl_library(cimarl_experiment experiment/plan.cc experiment/process.cc experiment/run_files.cc
+               experiment/runner.cc experiment/results.cc experiment/stats.cc)
+target_link_libraries(cimarl_experiment PUBLIC cimarl_experiment_proto cimarl_common
+                      PRIVATE nlohmann_json::nlohmann_json)
+target_sources(cimarl PRIVATE experiment_commands.cc)
+target_link_libraries(cimarl PRIVATE cimarl_experiment)

@@ -1,0 +1,169 @@
+#include "cli/experiment/run_files.h"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/files.h"
+
+namespace cimarl::experiment {
+namespace {
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+}  // namespace
+
+const char* to_string(RunStatus s) {
+  switch (s) {
+    case RunStatus::kDone:
+      return "done";
+    case RunStatus::kEvaluate:
+      return "evaluate";
+    case RunStatus::kResume:
+      return "resume";
+    case RunStatus::kNew:
+      return "new";
+  }
+  return "?";
+}
+
+int64_t latest_checkpoint_episodes(const std::string& run_dir) {
+  int64_t best = -1;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(run_dir + "/checkpoints", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() <= 8 || name.rfind("ckpt-", 0) != 0 ||
+        name.compare(name.size() - 3, 3, ".pb") != 0) {
+      continue;
+    }
+    try {
+      best = std::max<int64_t>(best, std::stoll(name.substr(5, name.size() - 8)));
+    } catch (const std::exception&) {
+    }
+  }
+  return best;
+}
+
+RunStatus run_status(const RunSpec& run) {
+  std::error_code ec;
+  if (std::filesystem::file_size(run.eval_path(), ec) > 0 && !ec) return RunStatus::kDone;
+  const int64_t ckpt = latest_checkpoint_episodes(run.dir);
+  if (ckpt >= run.episodes) return RunStatus::kEvaluate;
+  if (ckpt >= 0) return RunStatus::kResume;
+  return RunStatus::kNew;
+}
+
+int64_t last_logged_episode(const std::string& run_dir) {
+  std::ifstream in(run_dir + "/metrics.csv", std::ios::binary);
+  if (!in) return 0;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  const std::streamoff start = std::max<std::streamoff>(0, size - 4096);
+  in.seekg(start);
+  std::string tail((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Complete lines only: a row being written has no newline yet.
+  const size_t end = tail.find_last_of('\n');
+  if (end == std::string::npos) return 0;
+  std::stringstream lines(tail.substr(0, end));
+  int64_t last = 0;
+  std::string line;
+  while (std::getline(lines, line)) {
+    try {
+      last = std::stoll(line);
+    } catch (const std::exception&) {
+      // the header, or the first line cut by the 4 KiB window
+    }
+  }
+  return last;
+}
+
+std::vector<CurvePoint> read_curve(const std::string& run_dir, const std::string& column) {
+  std::ifstream in(run_dir + "/metrics.csv");
+  std::string line;
+  if (!in || !std::getline(in, line)) return {};
+  const std::vector<std::string> header = split_csv(line);
+  int episode_col = -1, value_col = -1;
+  for (size_t i = 0; i < header.size(); ++i) {
+    if (header[i] == "episode") episode_col = static_cast<int>(i);
+    if (header[i] == column) value_col = static_cast<int>(i);
+  }
+  if (episode_col < 0 || value_col < 0) return {};
+  std::map<int64_t, double> by_episode;
+  while (std::getline(in, line)) {
+    if (line.rfind("episode,", 0) == 0) continue;  // a header repeated by an appending writer
+    const std::vector<std::string> cells = split_csv(line);
+    if (static_cast<int>(cells.size()) <= std::max(episode_col, value_col)) continue;
+    try {
+      by_episode[std::stoll(cells[static_cast<size_t>(episode_col)])] =
+          std::stod(cells[static_cast<size_t>(value_col)]);
+    } catch (const std::exception&) {
+    }
+  }
+  std::vector<CurvePoint> out;
+  out.reserve(by_episode.size());
+  for (const auto& [e, v] : by_episode) out.push_back({e, v});
+  return out;
+}
+
+EvalResult parse_eval_json(const std::string& line, const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(line);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(origin + ": not one JSON object (" + e.what() + "): '" + line + "'");
+  }
+  EvalResult r;
+  try {
+    r.coverage_mean = j.at("coverage_mean").get<double>();
+    r.coverage_std = j.at("coverage_std").get<double>();
+    r.distance_mean = j.at("distance_mean").get<double>();
+    r.distance_std = j.at("distance_std").get<double>();
+    r.return_mean = j.value("return_mean", 0.0);
+    r.episodes = j.at("episodes").get<int64_t>();
+    r.scenario = j.value("scenario", "");
+    r.algorithm = j.value("algorithm", "");
+  } catch (const std::exception& e) {
+    throw std::runtime_error(origin + ": " + e.what());
+  }
+  return r;
+}
+
+std::optional<EvalResult> read_eval(const RunSpec& run) {
+  if (run_status(run) != RunStatus::kDone) return std::nullopt;
+  std::string text = read_file(run.eval_path());
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
+  return parse_eval_json(text, run.eval_path());
+}
+
+WallTime read_wall(const RunSpec& run) {
+  WallTime w;
+  std::ifstream in(run.wall_path());
+  if (!in) return w;
+  try {
+    nlohmann::json j;
+    in >> j;
+    w.train_s = j.value("train_s", 0.0);
+    w.eval_s = j.value("eval_s", 0.0);
+  } catch (const std::exception&) {
+  }
+  return w;
+}
+
+void add_wall(const RunSpec& run, double train_s, double eval_s) {
+  WallTime w = read_wall(run);
+  nlohmann::json j;
+  j["train_s"] = w.train_s + train_s;
+  j["eval_s"] = w.eval_s + eval_s;
+  write_file_atomic(run.wall_path(), j.dump() + "\n");
+}
+
+}  // namespace cimarl::experiment

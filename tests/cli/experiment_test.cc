@@ -1,0 +1,221 @@
+// `cimarl experiment PLAN` run as a user would: a tiny plan end to end (results table,
+// figures), a second invocation that redoes nothing, and bad plans refused naming the
+// file, the field and the value.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/files.h"
+#include "tests/support/run_cli.h"
+
+namespace cimarl {
+namespace {
+
+using testing::run_cimarl;
+namespace fs = std::filesystem;
+
+class ExperimentCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = (fs::temp_directory_path() /
+            ("cimarl_experiment_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
+               .string();
+    fs::remove_all(dir_);
+    make_dirs(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string path = dir_ + "/" + name;
+    write_file_atomic(path, text);
+    return path;
+  }
+  // DDPG and MADDPG (the reference) on sparse_spread, 2 seeds, a few hundred episodes.
+  std::string tiny_plan(const std::string& extra_entry = "") {
+    const std::string configs = std::string(CIMARL_SOURCE_DIR) + "/configs/";
+    return "name: \"tiny\"\nout: \"" + dir_ + "/runs\"\nresults: \"" + dir_ +
+           "/docs/RESULTS.md\"\njobs: 2\neval_episodes: 20\n"
+           "set: \"train.batch_size=64\"\nset: \"train.warmup_transitions=200\"\n"
+           "set: \"train.log_every_episodes=20\"\nset: \"train.checkpoint_every_episodes=100\"\n"
+           "task { scenario: \"sparse_spread\" title: \"Table I\" episodes: 160\n"
+           "  paper { label: \"MADDPG\" coverage: 2.28 distance: 0.57 }\n"
+           "  paper { label: \"DDPG\" coverage: 1.91 distance: 0.86 } }\n"
+           "entry { label: \"MADDPG\" config: \"" +
+           configs + "maddpg_{scenario}.pbtxt\" seeds: [1, 2] reference: true }\n" +
+           "entry { label: \"DDPG\" config: \"" + configs +
+           "ddpg_{scenario}.pbtxt\" seeds: [1, 2] }\n" + extra_entry;
+  }
+  std::string dir_;
+};
+
+std::string file_head(const std::string& path, size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  std::string s(n, '\0');
+  in.read(s.data(), static_cast<std::streamsize>(n));
+  s.resize(static_cast<size_t>(in.gcount()));
+  return s;
+}
+
+// The row of `label` in the first table after `heading`, split into cells.
+std::vector<std::string> table_row(const std::string& md, const std::string& heading,
+                                   const std::string& label) {
+  const size_t at = md.find(heading);
+  if (at == std::string::npos) return {};
+  const size_t row = md.find("\n| " + label + " ", at);
+  if (row == std::string::npos) return {};
+  const std::string line = md.substr(row + 1, md.find('\n', row + 1) - row - 1);
+  std::vector<std::string> cells;
+  std::stringstream ss(line);
+  std::string cell;
+  std::getline(ss, cell, '|');
+  while (std::getline(ss, cell, '|')) {
+    cell.erase(0, cell.find_first_not_of(' '));
+    cell.erase(cell.find_last_not_of(' ') + 1);
+    cells.push_back(cell);
+  }
+  return cells;
+}
+
+TEST_F(ExperimentCli, TinyPlanGivesResultsAndFiguresThenRedoesNothing) {
+  const std::string plan = write("tiny.pbtxt", tiny_plan());
+  auto r = run_cimarl("experiment " + plan);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("4 runs to do"), std::string::npos) << r.output;
+
+  const std::string md = read_file(dir_ + "/docs/RESULTS.md");
+  // Paper-form table: entry | seeds | coverage | vs | paper | paper vs | distance | ...
+  const std::regex mean_std(R"(-?[0-9]+\.[0-9]{3} ± [0-9]+\.[0-9]{3})");
+  for (const char* label : {"MADDPG (reference)", "DDPG"}) {
+    const auto cells = table_row(md, "## sparse_spread (Table I)", label);
+    ASSERT_GE(cells.size(), 10u) << label << "\n" << md;
+    EXPECT_EQ(cells[1], "2") << label;
+    EXPECT_TRUE(std::regex_match(cells[2], mean_std)) << cells[2];
+    EXPECT_TRUE(std::regex_match(cells[6], mean_std)) << cells[6];
+    EXPECT_NO_THROW((void)std::stod(cells[2]));
+    EXPECT_NO_THROW((void)std::stod(cells[6]));
+  }
+  const auto ddpg = table_row(md, "## sparse_spread (Table I)", "DDPG");
+  EXPECT_EQ(ddpg[4], "1.91");
+  EXPECT_EQ(ddpg[5], "-16.23%");  // (1.91 - 2.28) / 2.28
+  EXPECT_EQ(ddpg[9], "-50.88%");  // (0.57 - 0.86) / 0.57
+  // Welch's t-test row: t, df and p all numbers (or n/a when both seeds agree exactly).
+  const auto welch = table_row(md, "Welch's t-test", "DDPG");
+  ASSERT_EQ(welch.size(), 7u) << md;
+  EXPECT_NE(md.find("## Per-seed results"), std::string::npos);
+  EXPECT_NE(md.find("--seed 2 --episodes 160 --set train.threads=1"), std::string::npos);
+  EXPECT_NE(md.find("(figures/sparse_spread_return.png)"), std::string::npos) << md;
+
+  const std::string png = dir_ + "/docs/figures/sparse_spread_return.png";
+  const std::string svg = dir_ + "/docs/figures/sparse_spread_return.svg";
+  EXPECT_EQ(file_head(png, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  const std::string svg_head = file_head(svg, 400);
+  EXPECT_TRUE(svg_head.rfind("<?xml", 0) == 0 || svg_head.rfind("<svg", 0) == 0) << svg_head;
+  EXPECT_NE(svg_head.find("<svg"), std::string::npos) << svg_head;
+  for (const char* seed : {"1", "2"}) {
+    const auto j = nlohmann::json::parse(
+        read_file(dir_ + "/runs/sparse_spread/DDPG_s" + std::string(seed) + ".eval.json"));
+    EXPECT_EQ(j["episodes"], 20);
+    EXPECT_EQ(j["algorithm"], "ddpg");
+  }
+
+  // Second invocation: nothing to do, nothing touched.
+  std::map<std::string, fs::file_time_type> before;
+  for (const auto& e : fs::recursive_directory_iterator(dir_ + "/runs")) {
+    before[e.path().string()] = fs::last_write_time(e.path());
+  }
+  r = run_cimarl("experiment " + plan);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("4 already done; 0 runs to do"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("start "), std::string::npos) << r.output;
+  std::map<std::string, fs::file_time_type> after;
+  for (const auto& e : fs::recursive_directory_iterator(dir_ + "/runs")) {
+    after[e.path().string()] = fs::last_write_time(e.path());
+  }
+  EXPECT_EQ(before, after);
+}
+
+TEST_F(ExperimentCli, PartialResultsSayWhatIsMissing) {
+  // Results only, nothing run: every entry "n = 0 of 2 seeds", still a well-formed file.
+  const std::string plan = write("tiny.pbtxt", tiny_plan());
+  auto r = run_cimarl("experiment " + plan + " --results-only --results " + dir_ + "/R.md");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ + "/runs"));
+  const std::string md = read_file(dir_ + "/R.md");
+  const auto cells = table_row(md, "## sparse_spread", "DDPG");
+  ASSERT_GE(cells.size(), 3u) << md;
+  EXPECT_EQ(cells[1], "n = 0 of 2 seeds");
+  EXPECT_EQ(cells[2], "not run");
+  EXPECT_NE(md.find("0 of 4 runs finished (partial results)"), std::string::npos) << md;
+}
+
+TEST_F(ExperimentCli, DryRunListsRunsAndCommands) {
+  const std::string plan = write("tiny.pbtxt", tiny_plan());
+  const auto r = run_cimarl("experiment " + plan + " --dry-run --jobs 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("sparse_spread/DDPG_s2 [new]"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("eval " + dir_ + "/runs/sparse_spread/MADDPG_s1 --episodes 20"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("4 runs, 4 to do, 1 at a time"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ + "/runs"));
+  EXPECT_FALSE(fs::exists(dir_ + "/docs"));
+}
+
+TEST_F(ExperimentCli, ShippedSmokePlanIsValid) {
+  // The shipped plans' paths are relative to the repository root: run from there.
+  const fs::path here = fs::current_path();
+  fs::current_path(CIMARL_SOURCE_DIR);
+  const auto r = run_cimarl("experiment configs/plans/smoke.pbtxt --dry-run --out " + dir_);
+  fs::current_path(here);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 runs, 2 to do, 2 at a time"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--episodes 300"), std::string::npos) << r.output;
+}
+
+TEST_F(ExperimentCli, BadPlansAreRefusedNamingFileFieldAndValue) {
+  struct Case {
+    std::string text, expect;
+  };
+  const std::string good = tiny_plan();
+  const Case cases[] = {
+      {"nmae: \"x\"\n" + good, "no field named \"nmae\""},
+      {good + "entry { label: \"MAAC\" config: \"" + dir_ + "/none_{scenario}.pbtxt\" seeds: 1 }",
+       "entry[2] \"MAAC\" on task \"sparse_spread\": field config = \"" + dir_ +
+           "/none_{scenario}.pbtxt\" (\"" + dir_ + "/none_sparse_spread.pbtxt\"): no such file"},
+      {good + "entry { label: \"MAAC\" config: \"x\" }",
+       "entry[2] \"MAAC\": field seeds = []: is empty: give at least one seed"},
+      {good + "entry { label: \"DDPG\" config: \"x\" seeds: 1 }",
+       "entry[2] \"DDPG\": field label = \"DDPG\": appears in two entries"},
+      {good + "entry { label: \"X\" config: \"" + std::string(CIMARL_SOURCE_DIR) +
+           "/configs/ddpg_{scenario}.pbtxt\" set: \"train.batch_sise=3\" seeds: 1 }",
+       "no field 'batch_sise' in TrainConfig"},
+      {good + "entry { label: \"X\" config: \"" + std::string(CIMARL_SOURCE_DIR) +
+           "/configs/ddpg_sparse_domain.pbtxt\" seeds: 1 }",
+       "its scenario is \"sparse_domain\", the task's \"sparse_spread\""},
+      {std::regex_replace(good, std::regex("jobs: 2"), "jobs: 0"), "field jobs = 0: must be >= 1"},
+      {good + "entry { label: \"Y\" config: \"x\" seeds: 1 reference: true }",
+       "field entry.reference = 2 entries: exactly one entry must have reference: true"},
+      {good + "include: \"" + dir_ + "/calibration.md\"",
+       "field include = \"" + dir_ + "/calibration.md\": no such file"},
+  };
+  for (const auto& c : cases) {
+    const std::string plan = write("bad.pbtxt", c.text);
+    const auto r = run_cimarl("experiment " + plan);
+    EXPECT_EQ(r.exit_code, 2) << c.text << "\n" << r.output;
+    EXPECT_NE(r.output.find(plan + ": "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << "expected: " << c.expect << "\n"
+                                                          << r.output;
+    EXPECT_FALSE(fs::exists(dir_ + "/runs"));
+  }
+}
+
+}  // namespace
+}  // namespace cimarl
