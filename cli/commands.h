@@ -11,12 +11,13 @@ struct CommandContext {
   int exit_code = 0;
 };
 
-void register_sim_commands(CLI::App& app, CommandContext& ctx);         // sim replay, demo
-void register_bench_commands(CLI::App& app, CommandContext& ctx);       // bench env, bench update
-void register_train_commands(CLI::App& app, CommandContext& ctx);       // train, eval
-void register_dds_commands(CLI::App& app, CommandContext& ctx);         // worker, replay, learner,
-                                                                        // launch, dds-config
-void register_experiment_commands(CLI::App& app, CommandContext& ctx);  // experiment
+void register_sim_commands(CLI::App& app, CommandContext& ctx);    // sim replay, demo
+void register_bench_commands(CLI::App& app, CommandContext& ctx);  // bench env, bench update
+void register_train_commands(CLI::App& app, CommandContext& ctx);  // train, eval
+void register_dds_commands(CLI::App& app, CommandContext& ctx);    // worker, replay, learner,
+                                                                   // launch, dds-config
+// experiment: the runs of a plan and their results (cli/experiment/).
+void register_experiment_commands(CLI::App& app, CommandContext& ctx);
 
 }  // namespace cimarl::cli
 

@@ -1,7 +1,14 @@
 // `cimarl experiment PLAN` run as a user would: a tiny plan end to end (results table,
 // figures), a second invocation that redoes nothing, and bad plans refused naming the
 // file, the field and the value.
+#include <fcntl.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <thread>
 
 #include <filesystem>
 #include <fstream>
@@ -140,6 +147,86 @@ TEST_F(ExperimentCli, TinyPlanGivesResultsAndFiguresThenRedoesNothing) {
     after[e.path().string()] = fs::last_write_time(e.path());
   }
   EXPECT_EQ(before, after);
+
+  // Without gnuplot: the results say so, the data and scripts are still written, exit 1.
+  const std::string path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  setenv("PATH", "/nonexistent", 1);
+  r = run_cimarl("experiment " + plan + " --results-only --results " + dir_ + "/nognuplot/R.md");
+  setenv("PATH", path.c_str(), 1);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("gnuplot is not installed"), std::string::npos) << r.output;
+  EXPECT_NE(read_file(dir_ + "/nognuplot/R.md").find("No figure: gnuplot is not installed"),
+            std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_ + "/nognuplot/figures/sparse_spread_return.gp"));
+  EXPECT_FALSE(fs::exists(dir_ + "/nognuplot/figures/sparse_spread_return.png"));
+}
+
+TEST_F(ExperimentCli, SigintStopsChildrenAndTheNextInvocationResumes) {
+  const std::string configs = std::string(CIMARL_SOURCE_DIR) + "/configs/";
+  const std::string plan =
+      write("long.pbtxt",
+            "name: \"long\"\nout: \"" + dir_ + "/runs\"\nresults: \"" + dir_ +
+                "/R.md\"\neval_episodes: 10\nset: \"train.batch_size=64\"\n"
+                "set: \"train.warmup_transitions=200\"\nset: \"train.log_every_episodes=20\"\n"
+                "task { scenario: \"sparse_spread\" episodes: 3000 }\n"
+                "entry { label: \"DDPG\" config: \"" +
+                configs + "ddpg_{scenario}.pbtxt\" seeds: 1 reference: true }\n");
+  const std::string run = dir_ + "/runs/sparse_spread/DDPG_s1";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = open((dir_ + "/first.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    execl(CIMARL_BINARY, CIMARL_BINARY, "experiment", plan.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Interrupt as soon as training has logged its first row (episode 20 of 3000).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::ifstream csv(run + "/metrics.csv");
+    std::string header, row;
+    if (std::getline(csv, header) && std::getline(csv, row)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const std::string first = read_file(dir_ + "/first.out");
+  ASSERT_TRUE(WIFEXITED(status)) << first;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << first;
+  EXPECT_FALSE(fs::exists(run + ".eval.json")) << first;
+  ASSERT_TRUE(fs::exists(run + "/checkpoints")) << first;  // saved on SIGINT
+  EXPECT_NE(read_file(run + ".log").find("stop requested"), std::string::npos);
+
+  const auto r = run_cimarl("experiment " + plan);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 runs to do (0 new, 1 to resume"), std::string::npos) << r.output;
+  EXPECT_NE(read_file(run + ".log").find("train --resume " + run + " --episodes 3000"),
+            std::string::npos);
+  EXPECT_TRUE(fs::exists(run + "/checkpoints/ckpt-0000003000.pb"));
+  EXPECT_TRUE(fs::exists(run + ".eval.json"));
+}
+
+TEST_F(ExperimentCli, AFailedRunIsReportedAndThePlanGoesOn) {
+  // env.reward_variant is checked by `cimarl train` (the environment), not by the plan.
+  const std::string plan =
+      write("fail.pbtxt",
+            tiny_plan("entry { label: \"Broken\" config: \"" + std::string(CIMARL_SOURCE_DIR) +
+                      "/configs/ddpg_{scenario}.pbtxt\" set: \"env.reward_variant=bogus\" "
+                      "seeds: 1 group: ABLATION }\n"));
+  const auto r = run_cimarl("experiment " + plan);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  const std::string log = dir_ + "/runs/sparse_spread/Broken_s1.log";
+  EXPECT_NE(r.output.find("FAILED sparse_spread/Broken_s1: train exited with status 2; log " + log),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("unknown for sparse_spread"), std::string::npos) << r.output;  // tail
+  EXPECT_NE(r.output.find("4 of 5 runs done, 1 failed"), std::string::npos) << r.output;
+  const std::string md = read_file(dir_ + "/docs/RESULTS.md");
+  const auto cells = table_row(md, "ablations", "Broken");
+  ASSERT_GE(cells.size(), 3u) << md;
+  EXPECT_EQ(cells[1], "n = 0 of 1 seeds");
 }
 
 TEST_F(ExperimentCli, PartialResultsSayWhatIsMissing) {
