@@ -6,6 +6,8 @@
 #   e.g. bash bench/learning_runs.sh sparse_spread 100000 "ddpg maddpg maac cimaddpg"
 # Runs go to $CIMARL_RUNS (default runs/)/learning_<scenario>_<episodes>/<algo>_s<seed>;
 # a run whose directory already holds a finished evaluation is not redone.
+# Superseded by `cimarl experiment PLAN` (configs/plans/*.pbtxt): resumable runs, progress,
+# and a results file with tables, t-tests and learning curves.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 scenario=${1:-sparse_spread}

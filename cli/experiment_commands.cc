@@ -61,7 +61,8 @@ void register_experiment_commands(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("plan", args->plan, "Plan file (text format, cli/proto/experiment.proto)")
       ->required();
   cmd->add_option("--out", args->out, "Run directory (default: the plan's out)");
-  cmd->add_option("--jobs", args->jobs, "Runs at a time (default: the plan's jobs, 2)");
+  cmd->add_option("--jobs", args->jobs, "Runs at a time (default: the plan's jobs, 2)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--results", args->results,
                   "Markdown results file (default: the plan's results, docs/RESULTS.md)");
   cmd->add_flag("--dry-run", args->dry_run,

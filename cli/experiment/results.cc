@@ -137,14 +137,21 @@ void comparison_tables(std::ostringstream& md, const LoadedPlan& lp, int task,
   const std::string& ref_label = plan.entry(ref.entry).label();
   const PaperFigure* ref_paper = paper_of(t, ref_label);
   const bool has_ref = !ref.coverage.empty();
-  md << "| entry | seeds | coverage | vs " << ref_label << " | paper | paper vs " << ref_label
-     << " | distance | vs " << ref_label << " | paper | paper vs " << ref_label << " |\n"
-     << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   std::vector<const EntryResults*> rows;
   if (group == Entry::ABLATION) rows.push_back(&ref);
   for (const auto& e : entries) {
     if (plan.entry(e.entry).group() == group) rows.push_back(&e);
   }
+  // The paper's columns only where the plan gives the paper's figures for these entries.
+  bool show_paper = false;
+  for (const EntryResults* e : rows) {
+    show_paper |= e->entry != ref.entry && paper_of(t, plan.entry(e->entry).label()) != nullptr;
+  }
+  const std::string vs = " | vs " + ref_label;
+  const std::string paper_head = show_paper ? " | paper | paper vs " + ref_label : "";
+  md << "| entry | seeds | coverage" << vs << paper_head << " | distance" << vs << paper_head
+     << " |\n|---|---|---:|---:" << (show_paper ? "|---:|---:" : "")
+     << "|---:|---:" << (show_paper ? "|---:|---:" : "") << "|\n";
   for (const EntryResults* e : rows) {
     const Entry& en = plan.entry(e->entry);
     const bool is_ref = e->entry == ref.entry;
@@ -162,12 +169,15 @@ void comparison_tables(std::ostringstream& md, const LoadedPlan& lp, int task,
       const double r = coverage ? ref_paper->coverage() : ref_paper->distance();
       return {num(v, 2), coverage ? coverage_diff(v, r) : distance_diff(v, r)};
     };
-    const auto pc = paper(true), pd = paper(false);
+    auto paper_cells = [&](bool coverage) {
+      if (!show_paper) return std::string();
+      const auto p = paper(coverage);
+      return " | " + p.first + " | " + p.second;
+    };
     md << "| " << en.label() << (is_ref ? " (reference)" : "") << " | " << seeds_text(*e) << " | "
-       << mean_std_text(e->coverage) << " | " << ours(e->coverage, ref.coverage, true) << " | "
-       << pc.first << " | " << pc.second << " | " << mean_std_text(e->distance) << " | "
-       << ours(e->distance, ref.distance, false) << " | " << pd.first << " | " << pd.second
-       << " |\n";
+       << mean_std_text(e->coverage) << " | " << ours(e->coverage, ref.coverage, true)
+       << paper_cells(true) << " | " << mean_std_text(e->distance) << " | "
+       << ours(e->distance, ref.distance, false) << paper_cells(false) << " |\n";
   }
   md << "\nWelch's t-test of " << ref_label
      << " against each entry on the per-seed means (t > 0: " << ref_label
@@ -306,7 +316,13 @@ std::string run_cell(const RunSpec& r) {
   } catch (const std::exception&) {
     return "bad eval JSON";
   }
-  if (ev) return num(ev->coverage_mean) + " / " + num(ev->distance_mean) + " (" + wall + ")";
+  if (ev) {
+    // A run finished under another episode budget is kept (never redone), and said so.
+    const int64_t trained = latest_checkpoint_episodes(r.dir);
+    const std::string budget =
+        trained >= 0 && trained != r.episodes ? ", trained " + std::to_string(trained) : "";
+    return num(ev->coverage_mean) + " / " + num(ev->distance_mean) + " (" + wall + budget + ")";
+  }
   switch (run_status(r)) {
     case RunStatus::kEvaluate:
       return "trained, not evaluated";

@@ -294,6 +294,14 @@ RunnerReport PlanRunner::run() {
     const RunStatus s = run_status(r);
     if (s == RunStatus::kDone) {
       ++done_before_;
+      const int64_t trained = latest_checkpoint_episodes(r.dir);
+      if (trained >= 0 && trained != r.episodes) {
+        std::fprintf(stderr,
+                     "[experiment] note: %s is done with %lld training episodes, the plan now "
+                     "says %lld; kept (remove %s* to redo it)\n",
+                     r.name().c_str(), static_cast<long long>(trained),
+                     static_cast<long long>(r.episodes), r.dir.c_str());
+      }
       continue;
     }
     queue_.push_back(&r);

@@ -51,8 +51,8 @@ class ExperimentCli : public ::testing::Test {
     return "name: \"tiny\"\nout: \"" + dir_ + "/runs\"\nresults: \"" + dir_ +
            "/docs/RESULTS.md\"\njobs: 2\neval_episodes: 20\n"
            "set: \"train.batch_size=64\"\nset: \"train.warmup_transitions=200\"\n"
-           "set: \"train.log_every_episodes=20\"\nset: \"train.checkpoint_every_episodes=100\"\n"
-           "task { scenario: \"sparse_spread\" title: \"Table I\" episodes: 160\n"
+           "set: \"train.log_every_episodes=1\"\nset: \"train.checkpoint_every_episodes=100\"\n"
+           "task { scenario: \"sparse_spread\" title: \"Table I\" episodes: 600\n"
            "  paper { label: \"MADDPG\" coverage: 2.28 distance: 0.57 }\n"
            "  paper { label: \"DDPG\" coverage: 1.91 distance: 0.86 } }\n"
            "entry { label: \"MADDPG\" config: \"" +
@@ -117,7 +117,7 @@ TEST_F(ExperimentCli, TinyPlanGivesResultsAndFiguresThenRedoesNothing) {
   const auto welch = table_row(md, "Welch's t-test", "DDPG");
   ASSERT_EQ(welch.size(), 7u) << md;
   EXPECT_NE(md.find("## Per-seed results"), std::string::npos);
-  EXPECT_NE(md.find("--seed 2 --episodes 160 --set train.threads=1"), std::string::npos);
+  EXPECT_NE(md.find("--seed 2 --episodes 600 --set train.threads=1"), std::string::npos);
   EXPECT_NE(md.find("(figures/sparse_spread_return.png)"), std::string::npos) << md;
 
   const std::string png = dir_ + "/docs/figures/sparse_spread_return.png";
@@ -126,6 +126,19 @@ TEST_F(ExperimentCli, TinyPlanGivesResultsAndFiguresThenRedoesNothing) {
   const std::string svg_head = file_head(svg, 400);
   EXPECT_TRUE(svg_head.rfind("<?xml", 0) == 0 || svg_head.rfind("<svg", 0) == 0) << svg_head;
   EXPECT_NE(svg_head.find("<svg"), std::string::npos) << svg_head;
+  // 600 logged rows per run, downsampled to at most ~500 points per line.
+  std::ifstream dat(dir_ + "/docs/figures/sparse_spread_return.dat");
+  std::vector<int> points(1, 0);
+  for (std::string line; std::getline(dat, line);) {
+    if (line.empty() && points.back() > 0) points.push_back(0);
+    if (!line.empty() && line[0] != '#') ++points.back();
+  }
+  if (points.back() == 0) points.pop_back();
+  ASSERT_EQ(points.size(), 2u);  // MADDPG, DDPG
+  for (int n : points) {
+    EXPECT_GE(n, 250);
+    EXPECT_LE(n, 501);
+  }
   for (const char* seed : {"1", "2"}) {
     const auto j = nlohmann::json::parse(
         read_file(dir_ + "/runs/sparse_spread/DDPG_s" + std::string(seed) + ".eval.json"));
