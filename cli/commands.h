@@ -16,6 +16,8 @@ void register_bench_commands(CLI::App& app, CommandContext& ctx);  // bench env,
 void register_train_commands(CLI::App& app, CommandContext& ctx);  // train, eval
 void register_dds_commands(CLI::App& app, CommandContext& ctx);    // worker, replay, learner,
                                                                    // launch, dds-config
+// experiment: the runs of a plan and their results (cli/experiment/).
+void register_experiment_commands(CLI::App& app, CommandContext& ctx);
 
 }  // namespace cimarl::cli
 
