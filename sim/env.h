@@ -68,11 +68,13 @@ class VectorEnv {
 struct EnvOptions {
   std::string scenario;
   int num_envs = 1;
-  uint64_t seed = 1;         // run seed; env k uses Rng::derive(seed, stream_base + k)
-  uint64_t stream_base = 0;  // distinct per worker so workers draw different episodes
-  int threads = 1;           // threads stepping the batch
-  std::string reward_variant;  // env.reward_variant (empty: the scenario's default)
+  uint64_t seed = 1;                // run seed; env k uses Rng::derive(seed, stream_base + k)
+  uint64_t stream_base = 0;         // distinct per worker so workers draw different episodes
+  int threads = 1;                  // threads stepping the batch
+  std::string reward_variant;       // env.reward_variant (empty: the scenario's default)
   std::string fidelity = "planar";  // env.fidelity (TurtleBot3 world)
+  double goal_range = 1.6;          // env.goal_range (TurtleBot3 world)
+  double goal_separation = 0.6;     // env.goal_separation (TurtleBot3 world)
 };
 
 // The options an experiment's config gives: scenario, env section, rollout.envs and

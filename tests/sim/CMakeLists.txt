@@ -3,3 +3,4 @@ cimarl_test(sim_test
   LIBS cimarl_sim nlohmann_json::nlohmann_json)
 # cli_test runs the cimarl program.
 add_dependencies(sim_test cimarl)
+cimarl_test(sim_turtlebot3_test SOURCES turtlebot3_test.cc LIBS cimarl_sim)

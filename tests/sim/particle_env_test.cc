@@ -45,9 +45,9 @@ std::vector<float> rollout(VectorEnv& env, int steps) {
   return trace;
 }
 
-TEST(MakeEnv, KnowsTheThreeScenarios) {
-  EXPECT_EQ(scenario_names(),
-            (std::vector<std::string>{"simple_spread", "sparse_spread", "sparse_domain"}));
+TEST(MakeEnv, KnowsTheFourScenarios) {
+  EXPECT_EQ(scenario_names(), (std::vector<std::string>{"simple_spread", "sparse_spread",
+                                                        "sparse_domain", "turtlebot3_nav"}));
   for (const std::string& name : scenario_names())
     EXPECT_EQ(make(name, 2, 1)->spec().scenario, name);
 }
@@ -108,7 +108,7 @@ TEST(Determinism, EnvKUsesStreamBasePlusK) {
 }
 
 TEST(Episodes, FixedLengthMetricsAndReset) {
-  for (const std::string& name : scenario_names()) {
+  for (const std::string& name : particle::particle_scenario_names()) {
     auto env = make(name, 3, 1);
     const EnvSpec& spec = env->spec();
     std::vector<float> actions(static_cast<size_t>(spec.n_agents) * 3 * spec.act_dim, 0.0f);

@@ -1,0 +1,78 @@
+// A batch of TurtleBot3 arenas (turtlebot3_nav) behind the VectorEnv interface: each env
+// its own DART world and random stream, the batch stepped on a ThreadPool.
+//
+// Per control step and robot still moving: the command at argmax of its action, then
+// the events, checked on the poses after the step: collision (centres of two robots
+// closer than 0.2 m, or its body touching a wall) gives -10 and freezes it; otherwise
+// reaching its goal (centre within 0.2 m) gives +10 and freezes it. A collision wins
+// over reaching on the same step. Both robots of a colliding pair collide, unless one
+// was frozen already (it keeps its earlier outcome). An episode ends after 500 control
+// steps, or earlier when no robot moves (terminal). Metrics: see nav_spec.h.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "common/thread_pool.h"
+#include "sim/env.h"
+#include "sim/turtlebot3/nav_spec.h"
+#include "sim/turtlebot3/nav_world.h"
+
+namespace cimarl::sim::turtlebot3 {
+
+// What became of a robot in the current episode.
+enum class Outcome : uint8_t { kMoving, kReached, kCollided };
+
+class NavEnv final : public VectorEnv {
+ public:
+  // Validates `options` (num_envs, threads, and nav_options) and throws
+  // std::invalid_argument naming the field; options.scenario is not read.
+  explicit NavEnv(const EnvOptions& options);
+  ~NavEnv() override;
+
+  const EnvSpec& spec() const override { return spec_; }
+  int num_envs() const override { return static_cast<int>(envs_.size()); }
+  void reset_all() override;
+  void step(const float* actions) override;
+  void reset_done() override;
+  const float* observations() const override { return observations_.data(); }
+  const float* rewards() const override { return rewards_.data(); }
+  const uint8_t* terminal() const override { return terminal_.data(); }
+  const uint8_t* episode_done() const override { return episode_done_.data(); }
+  const double* metrics() const override { return metrics_.data(); }
+  const int32_t* episode_step() const override { return episode_step_.data(); }
+  // Four words of xoshiro256** state per env, env-major.
+  std::vector<uint64_t> rng_state() const override;
+  // Throws std::invalid_argument unless `state` holds 4 words per env.
+  void set_rng_state(const std::vector<uint64_t>& state) override;
+
+  // Test API. Puts env `env` at the start of an episode with robots at `poses` and
+  // goals [robot][2] (not checked against the placement rules), writes observations.
+  void set_state(int env, const Pose2 poses[kRobots], const double goals[kRobots][2]);
+  Pose2 pose(int env, int robot) const;
+  const double* goal(int env, int robot) const;
+  Outcome outcome(int env, int robot) const;
+  const NavParams& params() const { return params_; }
+  const NavOptions& options() const { return nav_; }
+
+ private:
+  struct Arena;
+  void reset_env(int env);
+  void step_env(int env, const float* actions);
+  void observe(int env);
+
+  NavParams params_;
+  NavOptions nav_;
+  EnvSpec spec_;
+  std::vector<std::unique_ptr<Arena>> envs_;
+  std::vector<float> observations_;
+  std::vector<float> rewards_;
+  std::vector<uint8_t> terminal_, episode_done_;
+  std::vector<double> metrics_;
+  std::vector<int32_t> episode_step_;
+  std::vector<int> slice_begin_;  // slice s is [slice_begin_[s], slice_begin_[s + 1])
+  ThreadPool pool_;
+};
+
+}  // namespace cimarl::sim::turtlebot3
