@@ -68,8 +68,9 @@ void NavEnv::reset_env(int env) {
   Arena& a = *envs_[static_cast<size_t>(env)];
   if (!sample_goals(params_, nav_, a.rng, kGoalRestarts, a.goals)) {
     // Unreachable after nav_options' probe unless the stream is extraordinarily unlucky.
-    throw std::runtime_error("turtlebot3_nav: could not place goals (env.goal_range, "
-                             "env.goal_separation)");
+    throw std::runtime_error(
+        "turtlebot3_nav: could not place goals (env.goal_range, "
+        "env.goal_separation)");
   }
   set_state(env, params_.starts.data(), a.goals);
 }

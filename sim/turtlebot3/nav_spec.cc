@@ -27,20 +27,21 @@ NavOptions nav_options(const EnvOptions& options) {
     nav.fidelity = Fidelity::kDynamic;
   } else {
     throw std::invalid_argument("field env.fidelity = '" + options.fidelity +
-                                "': unknown fidelity for " + kScenarioName + " (known: " +
-                                fidelity_names() + ")");
+                                "': unknown fidelity for " + kScenarioName +
+                                " (known: " + fidelity_names() + ")");
   }
   const NavParams params;
   nav.goal_range = options.goal_range;
   nav.goal_separation = options.goal_separation;
   const double max_range = params.arena_half - params.body_radius;
   if (!(nav.goal_range > 0.0 && nav.goal_range <= max_range)) {
-    throw std::invalid_argument(field_error("goal_range", nav.goal_range,
-                                            "must be in (0, " + std::to_string(max_range) +
-                                                "] (goals inside the walls)"));
+    throw std::invalid_argument(
+        field_error("goal_range", nav.goal_range,
+                    "must be in (0, " + std::to_string(max_range) + "] (goals inside the walls)"));
   }
   if (!(nav.goal_separation >= 0.0)) {
-    throw std::invalid_argument(field_error("goal_separation", nav.goal_separation, "must be >= 0"));
+    throw std::invalid_argument(
+        field_error("goal_separation", nav.goal_separation, "must be >= 0"));
   }
   // Placement must succeed with the per-episode budget: probe a fixed stream.
   Rng probe(0x7B3A11CEull);

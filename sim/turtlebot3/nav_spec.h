@@ -44,16 +44,15 @@ struct NavParams {
   double command_linear = 0.15;
   std::array<double, kActionDim> command_angular = {-1.5, -0.75, 0.0, 0.75, 1.5};
   // Timing.
-  double control_period = 0.2;    // the LDS-01's 5 Hz scan
-  double planar_time_step = 0.02;  // 10 physics steps per control step
-  double dynamic_time_step = 0.004;  // 50 physics steps per control step
+  double control_period = 0.2;      // the LDS-01's 5 Hz scan
+  double planar_time_step = 0.04;   // 5 physics steps per control step (exact kinematics)
+  double dynamic_time_step = 0.01;  // 20 physics steps per control step (see docs)
   // Rules.
   double collision_distance = 0.2;  // robot centres closer than this collide
   double goal_radius = 0.2;         // a centre closer than this to its goal reached it
   double reward_goal = 10.0, reward_collision = -10.0;
-  std::array<Pose2, kRobots> starts = {
-      Pose2{-1.2, -1.2, 0.0}, Pose2{1.2, -1.2, 1.5707963267948966},
-      Pose2{0.0, 1.2, -1.5707963267948966}};
+  std::array<Pose2, kRobots> starts = {Pose2{-1.2, -1.2, 0.0}, Pose2{1.2, -1.2, 1.5707963267948966},
+                                       Pose2{0.0, 1.2, -1.5707963267948966}};
 };
 
 // What EnvOptions may vary; validate() before use.

@@ -12,8 +12,8 @@
 #include <dart/dynamics/BodyNode.hpp>
 #include <dart/dynamics/CylinderShape.hpp>
 #include <dart/dynamics/FreeJoint.hpp>
-#include <dart/dynamics/PlaneShape.hpp>
 #include <dart/dynamics/PlanarJoint.hpp>
+#include <dart/dynamics/PlaneShape.hpp>
 #include <dart/dynamics/RevoluteJoint.hpp>
 #include <dart/dynamics/ShapeNode.hpp>
 #include <dart/dynamics/Skeleton.hpp>
@@ -46,33 +46,32 @@ class BodyVersusRestFilter final : public dc::CollisionFilter {
   std::array<const dd::ShapeFrame*, kRobots> bodies_;
 };
 
-// The world's default filter plus: no contact between two different robots.
-class NoRobotPairFilter final : public dc::CollisionFilter {
+// The dynamic world's contacts: wheels and caster on the floor, bodies against walls,
+// and nothing else (no robot-robot contact, nothing a robot cannot touch): the other
+// pairs never reach Bullet's narrow phase.
+class ContactPairFilter final : public dc::CollisionFilter {
  public:
-  NoRobotPairFilter(std::shared_ptr<dc::CollisionFilter> base,
-                    std::array<const dd::Skeleton*, kRobots> robots)
-      : base_(std::move(base)), robots_(robots) {}
+  enum Kind : uint8_t { kOther, kFloor, kWall, kBody, kFoot };
+  void add(const dd::ShapeFrame* frame, Kind kind) { kinds_.emplace_back(frame, kind); }
   bool ignoresCollision(const dc::CollisionObject* a, const dc::CollisionObject* b) const override {
-    if (base_ && base_->ignoresCollision(a, b)) return true;
-    const int ra = robot_of(a), rb = robot_of(b);
-    return ra >= 0 && rb >= 0 && ra != rb;
+    const Kind ka = kind(a->getShapeFrame()), kb = kind(b->getShapeFrame());
+    const bool foot_floor = (ka == kFoot && kb == kFloor) || (ka == kFloor && kb == kFoot);
+    const bool body_wall = (ka == kBody && kb == kWall) || (ka == kWall && kb == kBody);
+    return !(foot_floor || body_wall);
   }
 
  private:
-  int robot_of(const dc::CollisionObject* object) const {
-    const dd::ShapeNode* node = object->getShapeFrame()->asShapeNode();
-    if (node == nullptr) return -1;
-    const dd::Skeleton* skeleton = node->getSkeleton().get();
-    for (int r = 0; r < kRobots; ++r) {
-      if (robots_[static_cast<size_t>(r)] == skeleton) return r;
+  Kind kind(const dd::ShapeFrame* frame) const {
+    for (const auto& [f, k] : kinds_) {
+      if (f == frame) return k;
     }
-    return -1;
+    return kOther;
   }
-  std::shared_ptr<dc::CollisionFilter> base_;
-  std::array<const dd::Skeleton*, kRobots> robots_;
+  std::vector<std::pair<const dd::ShapeFrame*, Kind>> kinds_;
 };
 
-dd::Inertia cylinder_inertia(double mass, double radius, double height, const Eigen::Vector3d& com) {
+dd::Inertia cylinder_inertia(double mass, double radius, double height,
+                             const Eigen::Vector3d& com) {
   dd::Inertia inertia;
   inertia.setMass(mass);
   inertia.setMoment(dd::CylinderShape::computeInertia(radius, height, mass));
@@ -97,7 +96,8 @@ struct NavWorld::Impl {
   std::array<dd::ShapeNode*, kRobots> bodies{};  // the robot cylinders (lidar, wall contact)
   std::array<dd::Joint*, kRobots> root{};        // PlanarJoint or FreeJoint
   std::array<dd::RevoluteJoint*, kRobots> wheel_left{}, wheel_right{};
-  double lidar_z = 0.0;  // lidar height in the body frame
+  std::vector<const dd::ShapeFrame*> feet;  // wheels and casters (dynamic)
+  double lidar_z = 0.0;                     // lidar height in the body frame
   // Query detectors: one per group, so no Bullet object is shared between groups.
   std::array<std::shared_ptr<dc::CollisionDetector>, kRobots> lidar_detectors;
   std::array<std::shared_ptr<dc::CollisionGroup>, kRobots> lidar_groups;
@@ -178,6 +178,7 @@ void NavWorld::Impl::build_dynamic_robot(int r) {
       std::make_shared<dd::SphereShape>(caster_radius));
   caster->setRelativeTranslation(Eigen::Vector3d(-0.08, 0, caster_radius - wr));
   caster->getDynamicsAspect()->setFrictionCoeff(0.0);
+  feet.push_back(caster);
   for (int side = 0; side < 2; ++side) {
     dd::RevoluteJoint::Properties joint;
     joint.mName = side == 0 ? "wheel_left" : "wheel_right";
@@ -195,6 +196,7 @@ void NavWorld::Impl::build_dynamic_robot(int r) {
     auto* tyre = wheel->createShapeNodeWith<dd::CollisionAspect, dd::DynamicsAspect>(
         std::make_shared<dd::SphereShape>(wr));
     tyre->getDynamicsAspect()->setFrictionCoeff(1.0);
+    feet.push_back(tyre);
     (side == 0 ? wheel_left : wheel_right)[static_cast<size_t>(r)] = wheel_joint;
   }
   robots[static_cast<size_t>(r)] = skel;
@@ -259,14 +261,16 @@ NavWorld::NavWorld(const NavParams& params, Fidelity fidelity)
     for (int r = 0; r < kRobots; ++r) m.build_planar_robot(r);
     m.lidar_z = params.lidar_height;
   }
-  std::array<const dd::Skeleton*, kRobots> skeletons{};
-  for (int r = 0; r < kRobots; ++r) {
-    m.world->addSkeleton(m.robots[static_cast<size_t>(r)]);
-    skeletons[static_cast<size_t>(r)] = m.robots[static_cast<size_t>(r)].get();
-  }
+  for (int r = 0; r < kRobots; ++r) m.world->addSkeleton(m.robots[static_cast<size_t>(r)]);
   if (dynamic) {
-    auto& option = m.world->getConstraintSolver()->getCollisionOption();
-    option.collisionFilter = std::make_shared<NoRobotPairFilter>(option.collisionFilter, skeletons);
+    auto filter = std::make_shared<ContactPairFilter>();
+    filter->add(m.floor->getBodyNode(0)->getShapeNode(0), ContactPairFilter::kFloor);
+    const dd::BodyNode* wall_body = m.walls->getBodyNode(0);
+    for (size_t s = 0; s < wall_body->getNumShapeNodes(); ++s)
+      filter->add(wall_body->getShapeNode(s), ContactPairFilter::kWall);
+    for (const dd::ShapeNode* body : m.bodies) filter->add(body, ContactPairFilter::kBody);
+    for (const dd::ShapeFrame* foot : m.feet) filter->add(foot, ContactPairFilter::kFoot);
+    m.world->getConstraintSolver()->getCollisionOption().collisionFilter = filter;
   }
   m.build_queries();
   set_poses(params.starts.data());
@@ -305,6 +309,11 @@ Pose2 NavWorld::pose(int robot) const {
   const Eigen::Isometry3d& tf = m.root[i]->getChildBodyNode()->getWorldTransform();
   return Pose2{tf.translation().x(), tf.translation().y(),
                std::atan2(tf.linear()(1, 0), tf.linear()(0, 0))};
+}
+
+double NavWorld::tilt(int robot) const {
+  const Eigen::Isometry3d& tf = impl_->bodies[static_cast<size_t>(robot)]->getWorldTransform();
+  return std::acos(std::clamp(tf.linear()(2, 2), -1.0, 1.0));
 }
 
 void NavWorld::advance(const double v[kRobots], const double w[kRobots],

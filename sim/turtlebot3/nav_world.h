@@ -7,9 +7,13 @@
 //          kinematics only; wall contact and lidar use the query detector below.
 // dynamic: chassis on a FreeJoint, two VELOCITY-actuated revolute wheels (spheres of the
 //          wheel radius, friction 1) and a frictionless caster, on a floor with gravity,
-//          contact and friction through DART's Bullet detector. Robot-robot contact is
-//          filtered out so both fidelities detect robot collisions the same way (centres
-//          closer than 0.2 m, before bodies of radius 0.105 would hold them apart).
+//          contact and friction through DART's Bullet detector. Contacts are filtered to
+//          wheels and caster on the floor and bodies on the walls: no robot-robot contact,
+//          so both fidelities detect robot collisions alike (centres closer than 0.2 m,
+//          before bodies of radius 0.105 would hold them apart).
+// Time steps (NavParams): planar 0.04 s (the integration is exact for any step);
+// dynamic 0.01 s: within 3 mm and 0.013 rad of the commanded motion over 2 s, as at
+// 0.002 s, tilt below 0.006 rad under random commands; 0.02 s tilts three times more.
 //
 // Queries (both fidelities) run on a separate Bullet detector: per robot a lidar group
 // of the walls and the other robots' bodies (the own body is never in it), and a group
@@ -36,6 +40,8 @@ class NavWorld {
   // Puts the robots at rest at `poses` (on the floor for dynamic) and releases them.
   void set_poses(const Pose2 poses[kRobots]);
   Pose2 pose(int robot) const;
+  // Angle between the robot's up axis and the world's (0 in planar), for stability checks.
+  double tilt(int robot) const;
 
   // Advances one control period. Robots with held[r] set stay exactly where they are;
   // the others follow body-frame commands (v[r] m/s, w[r] rad/s), clamped to the limits.

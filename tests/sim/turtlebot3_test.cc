@@ -38,7 +38,8 @@ EnvOptions options(int envs, uint64_t seed, const std::string& fidelity = "plana
 std::vector<float> actions_for(int envs, const std::array<int, kRobots>& choice) {
   std::vector<float> a(static_cast<size_t>(kRobots * envs * kActionDim), 0.0f);
   for (int r = 0; r < kRobots; ++r)
-    for (int e = 0; e < envs; ++e) a[(static_cast<size_t>(r) * envs + e) * kActionDim + choice[r]] = 1;
+    for (int e = 0; e < envs; ++e)
+      a[(static_cast<size_t>(r) * envs + e) * kActionDim + choice[r]] = 1;
   return a;
 }
 
@@ -137,8 +138,8 @@ TEST(PlanarMotion, StraightArcAndSpinFollowTheCommandExactly) {
   EXPECT_NEAR(wrap(world.pose(1).yaw - kParked[1].yaw), wrap(2.84 * 0.2), 1e-9);
 }
 
-// Dynamic fidelity: wheels on a floor with friction. Tolerances: 1 cm and 0.02 rad
-// after 2 s straight (0.3 m); 3 % of the angle after a 1 s spin (1.5 rad).
+// Dynamic fidelity: wheels on a floor with friction. Tolerances: 5 mm and 0.01 rad
+// after 2 s straight (0.3 m); 5 mm and 0.02 rad after a 1 s spin (1.5 rad).
 TEST(DynamicMotion, StraightAndSpinFollowTheCommandWithinTolerance) {
   const NavParams p;
   NavWorld world(p, Fidelity::kDynamic);
@@ -149,9 +150,9 @@ TEST(DynamicMotion, StraightAndSpinFollowTheCommandWithinTolerance) {
     const double v[kRobots] = {0.15, 0, 0}, w[kRobots] = {0, 0, 0};
     world.advance(v, w, moving);
   }
-  EXPECT_NEAR(world.pose(0).x, 0.1 + 0.3 * std::cos(0.3), 0.01);
-  EXPECT_NEAR(world.pose(0).y, -0.2 + 0.3 * std::sin(0.3), 0.01);
-  EXPECT_NEAR(world.pose(0).yaw, 0.3, 0.02);
+  EXPECT_NEAR(world.pose(0).x, 0.1 + 0.3 * std::cos(0.3), 0.005);
+  EXPECT_NEAR(world.pose(0).y, -0.2 + 0.3 * std::sin(0.3), 0.005);
+  EXPECT_NEAR(world.pose(0).yaw, 0.3, 0.01);
   EXPECT_NEAR(world.pose(1).x, kParked[1].x, 1e-3);
   EXPECT_NEAR(world.pose(1).y, kParked[1].y, 1e-3);
   world.set_poses(start);
@@ -159,9 +160,32 @@ TEST(DynamicMotion, StraightAndSpinFollowTheCommandWithinTolerance) {
     const double v[kRobots] = {0, 0, 0}, w[kRobots] = {1.5, 0, 0};
     world.advance(v, w, moving);
   }
-  EXPECT_NEAR(world.pose(0).x, 0.1, 0.01);
-  EXPECT_NEAR(world.pose(0).y, -0.2, 0.01);
-  EXPECT_NEAR(world.pose(0).yaw, 0.3 + 1.5, 0.03 * 1.5);
+  EXPECT_NEAR(world.pose(0).x, 0.1, 0.005);
+  EXPECT_NEAR(world.pose(0).y, -0.2, 0.005);
+  EXPECT_NEAR(world.pose(0).yaw, 0.3 + 1.5, 0.02);
+}
+
+// Random commands for 100 s (robots kept inside by resets): upright, on the floor, finite.
+TEST(DynamicMotion, StaysUprightUnderRandomCommands) {
+  const NavParams p;
+  NavWorld world(p, Fidelity::kDynamic);
+  Rng rng(3);
+  const uint8_t moving[kRobots] = {0, 0, 0};
+  double worst = 0.0;
+  for (int s = 0; s < 500; ++s) {
+    if (s % 50 == 0) world.set_poses(p.starts.data());
+    double v[kRobots], w[kRobots];
+    for (int r = 0; r < kRobots; ++r) {
+      v[r] = p.command_linear;
+      w[r] = p.command_angular[rng.below(kActionDim)];
+    }
+    world.advance(v, w, moving);
+    for (int r = 0; r < kRobots; ++r) {
+      ASSERT_TRUE(std::isfinite(world.pose(r).x)) << "step " << s;
+      worst = std::max(worst, world.tilt(r));
+    }
+  }
+  EXPECT_LT(worst, 0.05) << "largest tilt (rad)";
 }
 
 class Lidar : public ::testing::TestWithParam<Fidelity> {};
@@ -193,8 +217,7 @@ TEST_P(Lidar, RangesMatchWallsAndRobotsAnalytically) {
         ++checked;
         // Walls (planes) are exact; Bullet's ray on a cylinder is off by up to 5 mm
         // (the LDS-01 itself is specified to +-15 mm).
-        EXPECT_NEAR(ranges[k], expected, robot_hit ? 6e-3 : 1e-5)
-            << "robot " << r << " beam " << k;
+        EXPECT_NEAR(ranges[k], expected, robot_hit ? 6e-3 : 1e-5) << "robot " << r << " beam " << k;
       }
     }
   }
@@ -286,8 +309,8 @@ TEST_P(Events, FrozenRobotsStayPutAndTheEpisodeEndsWhenNoneMoves) {
   EXPECT_EQ(env.episode_step()[0], 2);
   EXPECT_EQ(env.episode_done()[1], 0);
   const double* m = env.metrics();
-  EXPECT_DOUBLE_EQ(m[0], 1.0 / 3);  // success_rate
-  EXPECT_DOUBLE_EQ(m[1], 2.0 / 3);  // collision_rate
+  EXPECT_DOUBLE_EQ(m[0], 1.0 / 3);                // success_rate
+  EXPECT_DOUBLE_EQ(m[1], 2.0 / 3);                // collision_rate
   EXPECT_DOUBLE_EQ(m[2], (1.0 + 500 + 500) / 3);  // steps_to_goal
   const double tolerance = GetParam() == "planar" ? 0.0 : 1e-6;
   EXPECT_NEAR(env.pose(0, 2).x, at_goal.x, tolerance);
