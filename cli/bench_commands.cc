@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "common/config.h"
 #include "common/machine.h"
 #include "common/random.h"
 #include "sim/env.h"
@@ -25,12 +26,15 @@ struct BenchEnvArgs {
   int threads = 1;
   double seconds = 3.0;
   bool json = false;
+  std::vector<std::string> sets;  // config overrides feeding env_options (e.g. env.fidelity)
   std::string command_line;
 };
 
 void run_bench_env(const BenchEnvArgs& args) {
   if (!(args.seconds > 0.0)) throw std::invalid_argument("--seconds must be > 0");
-  sim::EnvOptions options;
+  config::ExperimentConfig cfg;
+  apply_overrides(cfg, args.sets);
+  sim::EnvOptions options = sim::env_options(cfg);
   options.scenario = args.scenario;
   options.num_envs = args.envs;
   options.threads = args.threads;
@@ -53,33 +57,44 @@ void run_bench_env(const BenchEnvArgs& args) {
       ++counter;
     }
   };
-  int64_t batches = 0;
-  // Warm-up: caches, page faults, thread start.
-  step_block(std::max(1, 20000 / env->num_envs()), batches);
-  batches = 0;
   using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
-  double elapsed = 0.0;
-  const int block = std::max(1, 50000 / env->num_envs());  // ~50k env steps between clock reads
-  while (elapsed < args.seconds) {
-    step_block(block, batches);
-    elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-  }
+  // Steps for `seconds` in blocks of up to ~50k env steps between clock reads; a block
+  // doubles only while it takes under 50 ms, so slow worlds (a DART step costs ~10^4
+  // particle steps) overrun the duration by little.
+  const int max_block = std::max(1, 50000 / env->num_envs());
+  auto run_for = [&](double seconds, int64_t& batches) {
+    const auto start = Clock::now();
+    double elapsed = 0.0;
+    for (int block = 1; elapsed < seconds;) {
+      const double before = elapsed;
+      step_block(block, batches);
+      elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      if (elapsed - before < 0.05) block = std::min(2 * block, max_block);
+    }
+    return elapsed;
+  };
+  int64_t batches = 0;
+  run_for(std::min(0.2, args.seconds), batches);  // warm-up: caches, page faults, threads
+  batches = 0;
+  const double elapsed = run_for(args.seconds, batches);
   const double env_steps = static_cast<double>(batches) * env->num_envs();
   const double steps_per_s = env_steps / elapsed;
   const std::string cpu = cpu_model();
   std::printf("command: %s\n", args.command_line.c_str());
   std::printf("cpu: %s (%d cores online)\n", cpu.c_str(), cpu_count());
-  std::printf("scenario %s, envs %d, threads %d, %.3g s, %.0f env steps\n", spec.scenario.c_str(),
-              env->num_envs(), args.threads, elapsed, env_steps);
+  std::string overrides;
+  for (const auto& set : args.sets) overrides += (overrides.empty() ? "" : ", ") + set;
+  std::printf("scenario %s, envs %d, threads %d, %.3g s, %.0f env steps%s%s\n",
+              spec.scenario.c_str(), env->num_envs(), args.threads, elapsed, env_steps,
+              overrides.empty() ? "" : ", ", overrides.c_str());
   std::printf("env steps/s: %.4g (one step = all %d agents of one env acting once)\n", steps_per_s,
               spec.n_agents);
   if (args.json) {
-    const nlohmann::json result = {{"benchmark", "env"},          {"scenario", spec.scenario},
-                                   {"envs", env->num_envs()},     {"threads", args.threads},
-                                   {"seconds", elapsed},          {"env_steps", env_steps},
-                                   {"steps_per_s", steps_per_s},  {"cpu", cpu},
-                                   {"command", args.command_line}};
+    const nlohmann::json result = {{"benchmark", "env"},         {"scenario", spec.scenario},
+                                   {"envs", env->num_envs()},    {"threads", args.threads},
+                                   {"seconds", elapsed},         {"env_steps", env_steps},
+                                   {"steps_per_s", steps_per_s}, {"cpu", cpu},
+                                   {"sets", args.sets},          {"command", args.command_line}};
     std::printf("%s\n", result.dump().c_str());
   }
 }
@@ -97,12 +112,17 @@ void register_bench_commands(CLI::App& app, CommandContext& ctx) {
   env->add_option("--threads", args->threads, "threads stepping the batch")->capture_default_str();
   env->add_option("--seconds", args->seconds, "measured duration")->capture_default_str();
   env->add_flag("--json", args->json, "print one JSON object as the last line");
+  env->add_option("--set", args->sets,
+                  "Override a config field feeding the env options, e.g. env.fidelity=dynamic "
+                  "(repeatable)");
   env->callback([args, &app] {
     // The command as it could be typed again, for the benchmark record.
     args->command_line = "cimarl bench env --scenario " + args->scenario + " --envs " +
                          std::to_string(args->envs) + " --threads " +
                          std::to_string(args->threads) + " --seconds " +
-                         CLI::detail::to_string(args->seconds) + (args->json ? " --json" : "");
+                         CLI::detail::to_string(args->seconds);
+    for (const auto& set : args->sets) args->command_line += " --set " + set;
+    if (args->json) args->command_line += " --json";
     (void)app;
     run_bench_env(*args);
   });

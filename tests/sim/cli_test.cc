@@ -90,7 +90,8 @@ TEST_F(CliTest, UnknownScenarioIsAClearError) {
     EXPECT_EQ(r.exit_code, 2) << r.output;
     EXPECT_NE(
         r.output.find(
-            "error: unknown scenario 'nope' (known: simple_spread, sparse_spread, sparse_domain)"),
+            "error: unknown scenario 'nope' (known: simple_spread, sparse_spread, sparse_domain, "
+            "turtlebot3_nav)"),
         std::string::npos)
         << r.output;
   }
@@ -118,6 +119,24 @@ TEST_F(CliTest, BenchEnvJsonLastLine) {
   EXPECT_EQ(result.at("threads"), 2);
   EXPECT_TRUE(result.contains("cpu"));
   EXPECT_EQ(run("bench").exit_code == 0, false);  // a sub-subcommand is required
+}
+
+TEST_F(CliTest, BenchEnvTurtlebot3TakesConfigOverrides) {
+  for (const std::string fidelity : {"planar", "dynamic"}) {
+    const RunResult r =
+        run("bench env --scenario turtlebot3_nav --envs 1 --threads 1 --seconds 0.05 --set "
+            "env.fidelity=" +
+            fidelity + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const nlohmann::json result = nlohmann::json::parse(last_line(r.output));
+    EXPECT_GT(result.at("steps_per_s").get<double>(), 0.0);
+    EXPECT_EQ(result.at("scenario"), "turtlebot3_nav");
+    EXPECT_EQ(result.at("sets").at(0), "env.fidelity=" + fidelity);
+  }
+  const RunResult bad =
+      run("bench env --scenario turtlebot3_nav --seconds 0.05 --set env.fidelity=kinematic");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("env.fidelity = 'kinematic'"), std::string::npos) << bad.output;
 }
 
 }  // namespace
