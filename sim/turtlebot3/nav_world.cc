@@ -4,10 +4,12 @@
 #include <cmath>
 #include <string>
 
+#include <btBulletCollisionCommon.h>
 #include <dart/collision/CollisionFilter.hpp>
 #include <dart/collision/CollisionGroup.hpp>
 #include <dart/collision/CollisionObject.hpp>
 #include <dart/collision/bullet/BulletCollisionDetector.hpp>
+#include <dart/collision/bullet/BulletCollisionGroup.hpp>
 #include <dart/constraint/ConstraintSolver.hpp>
 #include <dart/dynamics/BodyNode.hpp>
 #include <dart/dynamics/CylinderShape.hpp>
@@ -70,6 +72,21 @@ class ContactPairFilter final : public dc::CollisionFilter {
   std::vector<std::pair<const dd::ShapeFrame*, Kind>> kinds_;
 };
 
+// DART's raycast updates the whole group for every ray; a scan needs one update for its
+// 24 rays (0.86 instead of 1.41 us per ray). DART 6.12 keeps the group's Bullet world
+// and its update protected: pointers to member named through a derived class reach them.
+struct BulletGroupAccess : dc::BulletCollisionGroup {
+  static btCollisionWorld* world(dc::CollisionGroup& group) {
+    btCollisionWorld* (dc::BulletCollisionGroup::*get)() =
+        &BulletGroupAccess::getBulletCollisionWorld;
+    return (static_cast<dc::BulletCollisionGroup&>(group).*get)();
+  }
+  static void update(dc::CollisionGroup& group) {
+    void (dc::CollisionGroup::*update)() = &BulletGroupAccess::updateEngineData;
+    (group.*update)();
+  }
+};
+
 dd::Inertia cylinder_inertia(double mass, double radius, double height,
                              const Eigen::Vector3d& com) {
   dd::Inertia inertia;
@@ -105,7 +122,7 @@ struct NavWorld::Impl {
   std::shared_ptr<dc::CollisionGroup> contact_group;
   dc::CollisionOption contact_option;
   mutable dc::CollisionResult contact_result;
-  mutable dc::RaycastResult ray_result;
+  std::array<btCollisionWorld*, kRobots> lidar_worlds{};
   std::array<double, kBeams> beam_cos{}, beam_sin{};
 
   void build_walls(bool physical);
@@ -219,6 +236,7 @@ void NavWorld::Impl::build_queries() {
     }
     lidar_detectors[static_cast<size_t>(r)] = detector;
     lidar_groups[static_cast<size_t>(r)] = group;
+    lidar_worlds[static_cast<size_t>(r)] = BulletGroupAccess::world(*group);
   }
   contact_detector = dc::BulletCollisionDetector::create();
   contact_group = contact_detector->createCollisionGroupAsSharedPtr();
@@ -369,17 +387,19 @@ void NavWorld::scan(int robot, float ranges[kBeams]) const {
   const NavParams& p = m.params;
   const Eigen::Isometry3d& tf = m.bodies[i]->getBodyNodePtr()->getWorldTransform();
   const Eigen::Vector3d from = tf * Eigen::Vector3d(0, 0, m.lidar_z);
-  dc::CollisionDetector& detector = *m.lidar_detectors[i];
-  dc::CollisionGroup* group = m.lidar_groups[i].get();
+  BulletGroupAccess::update(*m.lidar_groups[i]);  // the group's poses, once per scan
+  const btCollisionWorld& world = *m.lidar_worlds[i];
+  const btVector3 origin(from.x(), from.y(), from.z());
   for (int k = 0; k < kBeams; ++k) {
     const size_t b = static_cast<size_t>(k);
     const Eigen::Vector3d dir = tf.linear() * Eigen::Vector3d(m.beam_cos[b], m.beam_sin[b], 0.0);
     const Eigen::Vector3d to = from + p.range_max * dir;
-    m.ray_result.clear();
+    const btVector3 end(to.x(), to.y(), to.z());
+    btCollisionWorld::ClosestRayResultCallback hit(origin, end);
+    world.rayTest(origin, end, hit);
     double range = p.range_max;
-    if (detector.raycast(group, from, to, dc::RaycastOption(), &m.ray_result) &&
-        !m.ray_result.mRayHits.empty()) {
-      range = std::clamp(m.ray_result.mRayHits.front().mFraction * p.range_max, p.range_min,
+    if (hit.hasHit()) {
+      range = std::clamp(static_cast<double>(hit.m_closestHitFraction) * p.range_max, p.range_min,
                          p.range_max);
     }
     ranges[k] = static_cast<float>(range);
