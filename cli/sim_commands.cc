@@ -68,8 +68,9 @@ void run_demo(const DemoArgs& args) {
   // The policy's own stream, apart from the envs' streams 0..envs-1.
   Rng policy = Rng::derive(args.seed, uint64_t{1} << 40);
   std::vector<double> episode_return(static_cast<size_t>(m), 0.0);
-  const size_t coverage = 0, distance = 1;  // metric order of the particle scenarios
-  double sum_return = 0, sum_coverage = 0, sum_distance = 0;
+  const size_t n_metrics = spec.metric_names.size();
+  double sum_return = 0;
+  std::vector<double> sum_metrics(n_metrics, 0.0);
   int64_t finished = 0, completed = 0, env_steps = 0;  // averaged / all that ended
   const auto start = std::chrono::steady_clock::now();
   while (finished < args.episodes) {
@@ -78,15 +79,14 @@ void run_demo(const DemoArgs& args) {
     for (size_t i = 0; i < actions.size(); i += act) actions[i + policy.below(act)] = 1.0f;
     env->step(actions.data());
     env_steps += m;
-    const size_t n_metrics = spec.metric_names.size();
     for (int e = 0; e < m; ++e) {
-      episode_return[static_cast<size_t>(e)] += env->rewards()[e];  // agent 0: rewards are shared
+      episode_return[static_cast<size_t>(e)] += env->rewards()[e];  // agent 0 (shared in MPE)
       if (!env->episode_done()[e]) continue;
       ++completed;
       if (finished < args.episodes) {
         sum_return += episode_return[static_cast<size_t>(e)];
-        sum_coverage += env->metrics()[static_cast<size_t>(e) * n_metrics + coverage];
-        sum_distance += env->metrics()[static_cast<size_t>(e) * n_metrics + distance];
+        for (size_t k = 0; k < n_metrics; ++k)
+          sum_metrics[k] += env->metrics()[static_cast<size_t>(e) * n_metrics + k];
         ++finished;
       }
       episode_return[static_cast<size_t>(e)] = 0.0;
@@ -106,9 +106,11 @@ void run_demo(const DemoArgs& args) {
               static_cast<long long>(finished), static_cast<long long>(completed),
               static_cast<long long>(env_steps), seconds,
               static_cast<double>(env_steps) / std::max(seconds, 1e-9));
-  std::printf(
-      "mean over %lld episodes: return %.4f, coverage %.4f, distance %.4f (at the last step)\n",
-      static_cast<long long>(finished), sum_return / n, sum_coverage / n, sum_distance / n);
+  std::printf("mean over %lld episodes: return %.4f", static_cast<long long>(finished),
+              sum_return / n);
+  for (size_t k = 0; k < n_metrics; ++k)
+    std::printf(", %s %.4f", spec.metric_names[k].c_str(), sum_metrics[k] / n);
+  std::printf(" (at the last step)\n");
 }
 
 }  // namespace
