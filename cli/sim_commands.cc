@@ -80,13 +80,14 @@ void run_demo(const DemoArgs& args) {
     env->step(actions.data());
     env_steps += m;
     for (int e = 0; e < m; ++e) {
-      episode_return[static_cast<size_t>(e)] += env->rewards()[e];  // agent 0 (shared in MPE)
+      episode_return[static_cast<size_t>(e)] += env->rewards()[e];  // agent 0: rewards are shared
       if (!env->episode_done()[e]) continue;
       ++completed;
       if (finished < args.episodes) {
         sum_return += episode_return[static_cast<size_t>(e)];
-        for (size_t k = 0; k < n_metrics; ++k)
+        for (size_t k = 0; k < n_metrics; ++k) {
           sum_metrics[k] += env->metrics()[static_cast<size_t>(e) * n_metrics + k];
+        }
         ++finished;
       }
       episode_return[static_cast<size_t>(e)] = 0.0;
@@ -108,8 +109,9 @@ void run_demo(const DemoArgs& args) {
               static_cast<double>(env_steps) / std::max(seconds, 1e-9));
   std::printf("mean over %lld episodes: return %.4f", static_cast<long long>(finished),
               sum_return / n);
-  for (size_t k = 0; k < n_metrics; ++k)
+  for (size_t k = 0; k < n_metrics; ++k) {
     std::printf(", %s %.4f", spec.metric_names[k].c_str(), sum_metrics[k] / n);
+  }
   std::printf(" (at the last step)\n");
 }
 

@@ -212,19 +212,12 @@ void NavEnv::observe(int env) {
   }
 }
 
-std::vector<uint64_t> NavEnv::rng_state() const {
-  std::vector<uint64_t> words(envs_.size() * 4);
-  for (size_t e = 0; e < envs_.size(); ++e) envs_[e]->rng.get_state(&words[4 * e]);
-  return words;
+void NavEnv::get_env_rng(int env, uint64_t* out) const {
+  envs_[static_cast<size_t>(env)]->rng.get_state(out);
 }
 
-void NavEnv::set_rng_state(const std::vector<uint64_t>& state) {
-  if (state.size() != envs_.size() * 4) {
-    throw std::invalid_argument("NavEnv::set_rng_state: expected " +
-                                std::to_string(envs_.size() * 4) + " words (4 per env), got " +
-                                std::to_string(state.size()));
-  }
-  for (size_t e = 0; e < envs_.size(); ++e) envs_[e]->rng.set_state(&state[4 * e]);
+void NavEnv::set_env_rng(int env, const uint64_t* words) {
+  envs_[static_cast<size_t>(env)]->rng.set_state(words);
 }
 
 Pose2 NavEnv::pose(int env, int robot) const {

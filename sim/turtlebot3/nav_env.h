@@ -42,10 +42,10 @@ class NavEnv final : public VectorEnv {
   const uint8_t* episode_done() const override { return episode_done_.data(); }
   const double* metrics() const override { return metrics_.data(); }
   const int32_t* episode_step() const override { return episode_step_.data(); }
-  // Four words of xoshiro256** state per env, env-major.
-  std::vector<uint64_t> rng_state() const override;
-  // Throws std::invalid_argument unless `state` holds 4 words per env.
-  void set_rng_state(const std::vector<uint64_t>& state) override;
+  // Four words of xoshiro256** state per env.
+  int rng_words_per_env() const override { return 4; }
+  void get_env_rng(int env, uint64_t* out) const override;
+  void set_env_rng(int env, const uint64_t* words) override;
 
   // Test API. Puts env `env` at the start of an episode with robots at `poses` and
   // goals [robot][2] (not checked against the placement rules), writes observations.

@@ -30,6 +30,10 @@ NavOptions nav_options(const EnvOptions& options) {
                                 "': unknown fidelity for " + kScenarioName +
                                 " (known: " + fidelity_names() + ")");
   }
+  if (!options.reward_variant.empty()) {
+    throw std::invalid_argument("field env.reward_variant = '" + options.reward_variant +
+                                "': " + kScenarioName + " has one reward (leave the field empty)");
+  }
   const NavParams params;
   nav.goal_range = options.goal_range;
   nav.goal_separation = options.goal_separation;

@@ -63,7 +63,7 @@ struct NavOptions {
 };
 
 // Reads and checks the TurtleBot3 fields of `options` (fidelity, goal range and
-// separation, including that goals can be placed); throws std::invalid_argument
+// separation, including that goals can be placed; no reward variant); throws std::invalid_argument
 // "field env.<name> = '<value>': ..." otherwise.
 NavOptions nav_options(const EnvOptions& options);
 

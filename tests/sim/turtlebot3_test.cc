@@ -463,8 +463,16 @@ TEST(Options, BadValuesAreRefusedNamingFieldAndValue) {
   o.goal_range = 0.0;
   what = error_of(o);
   EXPECT_NE(what.find("env.goal_range = '0'"), std::string::npos) << what;
+  o = options(1, 1);
+  o.reward_variant = "team";
+  what = error_of(o);
+  EXPECT_NE(what.find("env.reward_variant = 'team'"), std::string::npos) << what;
   o = options(0, 1);
   EXPECT_THROW(make_env(o), std::invalid_argument);
+  o = options(1, 1, "dynamic");
+  EXPECT_EQ(scenario_spec(o).obs_dim, kObsDim);  // no world built
+  o.fidelity = "kinematic";
+  EXPECT_THROW(scenario_spec(o), std::invalid_argument);
 
   config::ExperimentConfig cfg;
   cfg.set_scenario("turtlebot3_nav");
