@@ -1,8 +1,12 @@
 #include "sim/turtlebot3/nav_world.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <btBulletCollisionCommon.h>
 #include <dart/collision/CollisionFilter.hpp>
