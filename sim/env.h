@@ -92,6 +92,8 @@ struct EnvOptions {
   int threads = 1;                  // threads stepping the batch
   std::string reward_variant;       // env.reward_variant (empty: the scenario's default)
   std::string fidelity = "planar";  // env.fidelity (TurtleBot3 world)
+  double goal_range = 1.6;          // env.goal_range (TurtleBot3 world)
+  double goal_separation = 0.6;     // env.goal_separation (TurtleBot3 world)
 };
 
 // The options an experiment's config gives: scenario, env section, rollout.envs and

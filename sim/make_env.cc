@@ -7,14 +7,14 @@
 
 #include "sim/particle/particle_env.h"
 #include "sim/particle/scenario_registry.h"
+#include "sim/turtlebot3/nav_env.h"
+#include "sim/turtlebot3/nav_spec.h"
 
 namespace cimarl::sim {
 namespace {
 
 // A scenario of another simulator than the particle world: its spec without building it,
-// and its batch. One line each; the TurtleBot3 world (sim/turtlebot3/) adds
-//   {"turtlebot3_nav", [](const EnvOptions&) { return turtlebot3::nav_spec(); },
-//    &turtlebot3::make_nav_env},
+// and its batch. One entry each.
 struct SimulatorScenario {
   const char* name;
   EnvSpec (*spec)(const EnvOptions& options);
@@ -22,7 +22,17 @@ struct SimulatorScenario {
 };
 
 const std::vector<SimulatorScenario>& simulator_scenarios() {
-  static const std::vector<SimulatorScenario> kScenarios = {};
+  static const std::vector<SimulatorScenario> kScenarios = {
+      // The TurtleBot3 world (DART): the spec checks the env options (fidelity, goals).
+      {turtlebot3::kScenarioName,
+       [](const EnvOptions& options) {
+         turtlebot3::nav_options(options);
+         return turtlebot3::nav_spec();
+       },
+       [](const EnvOptions& options) -> std::unique_ptr<VectorEnv> {
+         return std::make_unique<turtlebot3::NavEnv>(options);
+       }},
+  };
   return kScenarios;
 }
 
@@ -34,6 +44,18 @@ const SimulatorScenario* find_simulator_scenario(const std::string& name) {
 }
 
 // The spec a ParticleEnv of this scenario reports (particle_env.cc fills it the same way).
+// The particle scenario `name` (throws, listing every simulator's scenarios, otherwise).
+std::unique_ptr<const particle::Scenario> particle_scenario(const std::string& name,
+                                                            const std::string& variant) {
+  const auto names = particle::particle_scenario_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string known;
+    for (const auto& n : scenario_names()) known += (known.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown scenario '" + name + "' (known: " + known + ")");
+  }
+  return particle::make_scenario(name, variant);
+}
+
 EnvSpec particle_spec(const particle::ScenarioLayout& layout) {
   EnvSpec spec;
   spec.scenario = layout.name;
@@ -55,6 +77,8 @@ EnvOptions env_options(const config::ExperimentConfig& cfg) {
   options.threads = cfg.rollout().threads();
   options.reward_variant = cfg.env().reward_variant();
   options.fidelity = cfg.env().fidelity();
+  options.goal_range = cfg.env().goal_range();
+  options.goal_separation = cfg.env().goal_separation();
   return options;
 }
 
@@ -62,14 +86,14 @@ std::unique_ptr<VectorEnv> make_env(const EnvOptions& options) {
   if (const SimulatorScenario* s = find_simulator_scenario(options.scenario))
     return s->make(options);
   return std::make_unique<particle::ParticleEnv>(
-      particle::make_scenario(options.scenario, options.reward_variant), options);
+      particle_scenario(options.scenario, options.reward_variant), options);
 }
 
 EnvSpec scenario_spec(const EnvOptions& options) {
   if (const SimulatorScenario* s = find_simulator_scenario(options.scenario))
     return s->spec(options);
   // A particle scenario is its layout and rules only: cheap, no world state.
-  return particle_spec(particle::make_scenario(options.scenario, options.reward_variant)->layout());
+  return particle_spec(particle_scenario(options.scenario, options.reward_variant)->layout());
 }
 
 EnvSpec scenario_spec(const config::ExperimentConfig& cfg) {
