@@ -74,8 +74,8 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
   next_checkpoint_ = (episodes_ / cfg_.train().checkpoint_every_episodes() + 1) *
                      cfg_.train().checkpoint_every_episodes();
   if (cfg_.train().eval_every_episodes() > 0) {
-    next_eval_ = (episodes_ / cfg_.train().eval_every_episodes() + 1) *
-                 cfg_.train().eval_every_episodes();
+    next_eval_ =
+        (episodes_ / cfg_.train().eval_every_episodes() + 1) * cfg_.train().eval_every_episodes();
   }
   spdlog::info("resumed at episode {}, {} env steps, {} updates, replay {}", episodes_, env_steps_,
                algorithm_->updates(), replay_->size());

@@ -29,7 +29,8 @@ config::ExperimentConfig cfg_for(const std::string& algorithm) {
   return cfg;
 }
 
-// Rows with uniform values, one-hot actions, env reward `reward` for every agent and terminal `terminal`.
+// Rows with uniform values, one-hot actions, env reward `reward` for every agent and terminal
+// `terminal`.
 std::vector<float> rows(Rng& rng, float reward, float terminal) {
   std::vector<float> r(static_cast<size_t>(kBatch) * kLayout.row_width());
   for (int b = 0; b < kBatch; ++b) {

@@ -232,7 +232,8 @@ TEST(TrainerEpisodes, PeriodicEvaluationGoesIntoTheMetricsCsv) {
   // Row by row, the evaluation shown is the last one made: 0 (none yet), then >= 10, >= 20 ...
   EXPECT_EQ(eval_episodes.front(), 0.0);
   EXPECT_GE(eval_episodes.back(), 30.0);
-  for (size_t i = 1; i < eval_episodes.size(); ++i) EXPECT_GE(eval_episodes[i], eval_episodes[i - 1]);
+  for (size_t i = 1; i < eval_episodes.size(); ++i)
+    EXPECT_GE(eval_episodes[i], eval_episodes[i - 1]);
 }
 
 }  // namespace
