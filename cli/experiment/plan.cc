@@ -1,5 +1,8 @@
 #include "cli/experiment/plan.h"
 
+#include <algorithm>
+#include <tuple>
+
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -235,14 +238,22 @@ LoadedPlan load_plan(const std::string& path, const PlanOverrides& overrides, bo
       for (const auto& s : t.set()) base.sets.push_back(s);
       for (const auto& s : e.set()) base.sets.push_back(s);
       if (check_configs) check_config(lp, base);
-      for (int64_t seed : e.seeds()) {
+      for (int k = 0; k < e.seeds_size(); ++k) {
         RunSpec run = base;
-        run.seed = seed;
+        run.seed = e.seeds(k);
+        run.seed_rank = k;
         run.dir = lp.out + "/" + run.name();
         lp.runs.push_back(run);
       }
     }
   }
+  // Run order: the MAIN entries of every task before the ablations, task by task, and
+  // seed by seed across the entries, so that a plan stopped half-way has its main tables
+  // on their first seeds rather than all seeds of the first entries.
+  std::stable_sort(lp.runs.begin(), lp.runs.end(), [&](const RunSpec& a, const RunSpec& b) {
+    const int ga = plan.entry(a.entry).group(), gb = plan.entry(b.entry).group();
+    return std::tie(ga, a.task, a.seed_rank, a.entry) < std::tie(gb, b.task, b.seed_rank, b.entry);
+  });
   return lp;
 }
 

@@ -22,6 +22,7 @@ struct RunSpec {
   int task = 0;   // index into Plan.task
   int entry = 0;  // index into Plan.entry
   int64_t seed = 0;
+  int seed_rank = 0;  // position of seed in the entry's seed list
   std::string scenario;
   std::string label;
   std::string config;             // the config path with {scenario} replaced
