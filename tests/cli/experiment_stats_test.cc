@@ -2,6 +2,8 @@
 // parser on the shipped plans.
 #include <cmath>
 
+#include <filesystem>
+
 #include <gtest/gtest.h>
 
 #include "cli/experiment/plan.h"
@@ -64,8 +66,11 @@ TEST(ExperimentStats, PaperPercentages) {
 }
 
 TEST(ExperimentPlan, ShippedPaperPlanParses) {
-  const LoadedPlan lp =
-      load_plan(std::string(CIMARL_SOURCE_DIR) + "/configs/plans/paper.pbtxt", {}, false);
+  // Plan paths (configs, includes) are relative to the repository root, as the README runs it.
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(CIMARL_SOURCE_DIR);
+  const LoadedPlan lp = load_plan("configs/plans/paper.pbtxt", {}, false);
+  std::filesystem::current_path(cwd);
   ASSERT_EQ(lp.plan.task_size(), 2);
   EXPECT_EQ(lp.out, "runs/experiment_paper");
   EXPECT_EQ(lp.results, "docs/RESULTS.md");
