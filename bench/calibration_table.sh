@@ -25,7 +25,7 @@ for f in "$dir"/*_ddpg_s*.*.eval.json; do
   m="$dir/${variant}_maddpg_s$seed.$episodes.eval.json"
   dc=$(field "$f" coverage_mean) dd=$(field "$f" distance_mean)
   if [[ -s $m ]]; then
-    mc=$(field "$m" coverage_mean) md=$(field "$m" distance_mean)
+    mc=$(printf '%.3f' "$(field "$m" coverage_mean)") md=$(printf '%.3f' "$(field "$m" distance_mean)")
     gap=$(awk -v dc="$dc" -v dd="$dd" -v mc="$mc" -v md="$md" -v p="$paper_ddpg $paper_maddpg" \
       'function abs(x){return x<0?-x:x} BEGIN{split(p,q," "); printf "%.2f", abs(dc-q[1])+abs(dd-q[2])+abs(mc-q[3])+abs(md-q[4])}')
   else
