@@ -3,5 +3,6 @@ target_link_libraries(cimarl_actor PUBLIC cimarl_learner cimarl_sim cimarl_repla
 
 # --- distributed roles (owner: system, issue 4): the rollout worker over DDS ---------------
 cimarl_library(cimarl_rollout_service rollout_service.cc)
-target_link_libraries(cimarl_rollout_service PUBLIC cimarl_service_context cimarl_actor)
+target_link_libraries(cimarl_rollout_service PUBLIC cimarl_service_context cimarl_actor
+                      cimarl_tensorboard)
 # --- end distributed roles ------------------------------------------------------------------

@@ -58,6 +58,11 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
   next_weights_.resize(worker_->policy().num_params());
   waitset_.attach(weights_reader_);
   waitset_.attach(status_reader_);
+  if (!options_.run_dir.empty()) {
+    tensorboard_ = std::make_unique<EventFileWriter>(options_.run_dir + "/tb/worker" +
+                                                     std::to_string(options_.worker_id));
+  }
+  last_scalars_s_ = monotonic_seconds();
 }
 
 RolloutService::~RolloutService() = default;
@@ -198,6 +203,35 @@ void RolloutService::publish_status() {
   fill_drops(drops_, s);
   status_.publish();
   last_status_s_ = monotonic_seconds();
+  write_scalars();
+}
+
+void RolloutService::write_scalars() {
+  if (tensorboard_ == nullptr) return;
+  const double now = monotonic_seconds();
+  const double dt = std::max(1e-9, now - last_scalars_s_);
+  std::vector<Scalar> row;
+  if (!recent_return_.empty()) {  // means over the recent episodes, as in the Status
+    row.push_back({"train/return", mean(recent_return_)});
+    for (size_t k = 0; k < ctx_.metric_names.size(); ++k) {
+      row.push_back({"train/" + ctx_.metric_names[k], status_metrics_[k]});
+    }
+  }
+  const double drops = static_cast<double>(drops_.malformed() + drops_.foreign());
+  row.insert(row.end(),
+             {{"system/env_steps_per_s", (env_steps_ - last_scalars_steps_) / dt},
+              {"system/episodes", static_cast<double>(episodes_)},
+              {"system/transitions_published", static_cast<double>(published_)},
+              {"system/messages_published", static_cast<double>(messages_)},
+              {"system/transitions_pending", static_cast<double>(pending_count_)},
+              {"system/write_timeouts", static_cast<double>(transitions_writer_.timeouts())},
+              {"system/policy_version", static_cast<double>(worker_->policy().version())},
+              {"system/weights_received", static_cast<double>(weights_received_)},
+              {"system/worker_drops", drops}});
+  tensorboard_->add(static_cast<int64_t>(env_steps_), std::move(row));
+  tensorboard_->flush();
+  last_scalars_s_ = now;
+  last_scalars_steps_ = env_steps_;
 }
 
 void RolloutService::run(const std::atomic<bool>& stop) {
@@ -210,6 +244,7 @@ void RolloutService::run(const std::atomic<bool>& stop) {
   // The rows stepped since the last message are published too (bounded: replay may be gone).
   if (pending_count_ > 0 && transitions_writer_.matched_readers() > 0) publish_pending(stop, 5);
   publish_status();
+  if (tensorboard_ != nullptr) tensorboard_->close();
 }
 
 RolloutCounters RolloutService::counters() const {

@@ -8,12 +8,14 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "actor/rollout.h"
 #include "common/dds/endpoint.h"
 #include "common/dds/messages.h"
 #include "common/dds/validation.h"
+#include "common/tensorboard/event_writer.h"
 #include "learner/service_context.h"
 
 namespace cimarl {
@@ -23,6 +25,7 @@ struct RolloutServiceOptions {
   uint64_t incarnation = 0;  // restart count: a restarted worker draws other episodes
   // Pause while replay's insert budget is used up (replay.max_unserved_rounds).
   bool follow_insert_budget = true;
+  std::string run_dir;  // TensorBoard events into <run_dir>/tb/worker<id>/; empty: no files
 };
 
 struct RolloutCounters {
@@ -64,6 +67,8 @@ class RolloutService {
   void recent_metric_means(double* out) const;
   // max_attempts 0: retry timed-out writes until `stop`.
   bool publish_pending(const std::atomic<bool>& stop, int max_attempts);
+  // The status counters as TensorBoard scalars at this worker's env steps, then a flush.
+  void write_scalars();
 
   ServiceContext ctx_;
   RolloutServiceOptions options_;
@@ -94,6 +99,9 @@ class RolloutService {
   size_t recent_next_ = 0;
   std::vector<double> status_metrics_;  // their means, borrowed by the Status message
   double last_status_s_ = 0;
+  std::unique_ptr<EventFileWriter> tensorboard_;
+  double last_scalars_s_ = 0;
+  uint64_t last_scalars_steps_ = 0;
 };
 
 }  // namespace cimarl

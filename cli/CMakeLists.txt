@@ -14,3 +14,6 @@ target_link_libraries(cimarl_experiment PUBLIC cimarl_experiment_proto cimarl_co
                       PRIVATE nlohmann_json::nlohmann_json)
 target_sources(cimarl PRIVATE experiment_commands.cc)
 target_link_libraries(cimarl PRIVATE cimarl_experiment)
+# `cimarl tb-dump`: TensorBoard event files (common/tensorboard/).
+target_sources(cimarl PRIVATE tb_commands.cc)
+target_link_libraries(cimarl PRIVATE cimarl_tensorboard)

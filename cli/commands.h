@@ -18,6 +18,8 @@ void register_dds_commands(CLI::App& app, CommandContext& ctx);    // worker, re
                                                                    // launch, dds-config
 // experiment: the runs of a plan and their results (cli/experiment/).
 void register_experiment_commands(CLI::App& app, CommandContext& ctx);
+// tb-dump: the scalars of a TensorBoard event file (common/tensorboard/).
+void register_tb_commands(CLI::App& app, CommandContext& ctx);
 
 }  // namespace cimarl::cli
 

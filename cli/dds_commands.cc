@@ -96,10 +96,12 @@ void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
     cmd->add_option("--incarnation", a.incarnation,
                     "Restart count of this worker (other episodes after a restart)")
         ->capture_default_str();
+    cmd->add_option("--out", a.out,
+                    "Run directory: TensorBoard events go to tb/worker<id>/ (default: none)");
   } else {
     cmd->add_option("--out", a.out,
                     role == Role::kReplay ? "Run directory: replay_service.snapshot is kept here"
-                                          : "Run directory: checkpoints/, metrics.csv")
+                                          : "Run directory: checkpoints/, metrics.csv, tb/learner/")
         ->required();
     cmd->add_flag("--fresh", a.fresh,
                   role == Role::kReplay ? "Do not restore the snapshot in --out"
@@ -134,6 +136,7 @@ void run_role(const RoleArgs& a, Role role, CommandContext& ctx) {
       RolloutServiceOptions o;
       o.worker_id = a.worker_id;
       o.incarnation = a.incarnation;
+      o.run_dir = a.out;
       RolloutService worker(service, participant, o);
       worker.run(g_role_stop);
       const RolloutCounters c = worker.counters();

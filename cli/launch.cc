@@ -140,10 +140,9 @@ std::vector<std::string> Launcher::child_argv(const Child& c) const {
     argv.push_back(std::to_string(c.worker_id));
     argv.push_back("--incarnation");
     argv.push_back(std::to_string(c.restarts));
-  } else {
-    argv.push_back("--out");
-    argv.push_back(run_dir_);
   }
+  argv.push_back("--out");   // every role: the learner and replay keep their state there,
+  argv.push_back(run_dir_);  // workers their TensorBoard events (tb/worker<id>/)
   return argv;
 }
 

@@ -1,5 +1,6 @@
-cimarl_proto_library(cimarl_proto common/proto/config.proto)
+cimarl_proto_library(cimarl_proto common/proto/config.proto common/proto/tensorboard_event.proto)
 
 cimarl_library(cimarl_common config.cc log.cc checksum.cc files.cc machine.cc thread_pool.cc)
 target_link_libraries(cimarl_common PUBLIC cimarl_proto spdlog::spdlog Threads::Threads)
 add_subdirectory(dds)
+add_subdirectory(tensorboard)

@@ -22,7 +22,7 @@ target_link_libraries(cimarl_learner PUBLIC cimarl_nn cimarl_checkpoint_proto ci
 
 # Single-process training and evaluation: rollout + replay + algorithm.
 cimarl_library(cimarl_trainer trainer.cc evaluate.cc)
-target_link_libraries(cimarl_trainer PUBLIC cimarl_learner cimarl_actor cimarl_sim)
+target_link_libraries(cimarl_trainer PUBLIC cimarl_learner cimarl_actor cimarl_sim cimarl_tensorboard)
 # --- end algorithms -----------------------------------------------------------------------
 
 # --- distributed roles (owner: system, issue 4) --------------------------------------------
@@ -31,5 +31,6 @@ cimarl_library(cimarl_service_context service_context.cc)
 target_link_libraries(cimarl_service_context PUBLIC cimarl_learner cimarl_sim cimarl_dds)
 # The learner role over DDS.
 cimarl_library(cimarl_learner_service learner_service.cc)
-target_link_libraries(cimarl_learner_service PUBLIC cimarl_service_context cimarl_learner)
+target_link_libraries(cimarl_learner_service PUBLIC cimarl_service_context cimarl_learner
+                      cimarl_tensorboard)
 # --- end distributed roles ------------------------------------------------------------------

@@ -11,6 +11,7 @@
 #include "common/config.h"
 #include "common/dds/error.h"
 #include "common/files.h"
+#include "common/tensorboard/tags.h"
 #include "learner/checkpoint.h"
 
 namespace cimarl {
@@ -59,8 +60,11 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
     }
     csv_ = std::make_unique<MetricsCsv>(options_.run_dir + "/metrics.csv", ctx_.metric_names,
                                         algorithm_->metrics());
+    tensorboard_ = std::make_unique<EventFileWriter>(options_.run_dir + "/tb/learner");
   }
   start_s_ = last_checkpoint_s_ = last_batch_s_ = monotonic_seconds();
+  last_scalars_steps_ = total_env_steps();
+  last_scalars_updates_ = algorithm_->updates();
 }
 
 LearnerService::~LearnerService() = default;
@@ -181,6 +185,11 @@ void LearnerService::on_status(const cimarl_msg_Status& msg) {
         reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
     return;
   }
+  if (std::string(msg.role) == "replay") {
+    replay_size_ = msg.replay_size;
+    replay_dropped_ = msg.dropped_malformed + msg.dropped_foreign;
+    return;
+  }
   if (std::string(msg.role) != "worker") return;
   WorkerReport& r = workers_[{msg.instance_id, msg.process_id}];
   r.episodes = std::max<int64_t>(r.episodes, static_cast<int64_t>(msg.episodes));
@@ -270,6 +279,17 @@ void LearnerService::log_metrics() {
     for (double& m : summary.metrics) m /= n;
   }
   csv_->write(summary, algorithm_->metrics());
+  if (tensorboard_ != nullptr) {
+    std::vector<Scalar> row;
+    row.reserve(1 + summary.metrics.size() + algorithm_->metrics().size());
+    row.push_back({"train/return", summary.episode_return});
+    for (size_t k = 0; k < summary.metrics.size(); ++k) {
+      row.push_back({"train/" + ctx_.metric_names[k], summary.metrics[k]});
+    }
+    for (const Metric& m : algorithm_->metrics()) row.push_back({metric_tag(m.name), m.value});
+    tensorboard_->add(summary.env_steps, std::move(row));
+    tensorboard_->flush();
+  }
   while (next_log_ <= episodes) next_log_ += ctx_.cfg.train().log_every_episodes();
 }
 
@@ -328,6 +348,39 @@ void LearnerService::publish_status() {
   fill_drops(drops_, s);
   status_.publish();
   last_status_s_ = monotonic_seconds();
+  write_system_scalars(c);
+}
+
+void LearnerService::write_system_scalars(const LearnerCounters& c) {
+  if (tensorboard_ == nullptr) return;
+  const double now = monotonic_seconds();
+  const double dt = std::max(1e-9, now - (last_scalars_s_ > 0 ? last_scalars_s_ : start_s_));
+  const double drops = static_cast<double>(drops_.malformed() + drops_.foreign());
+  std::vector<Scalar> row = {
+      {"system/env_steps_per_s", (c.env_steps - last_scalars_steps_) / dt},
+      {"system/updates_per_s", (c.updates - last_scalars_updates_) / dt},
+      {"system/updates", static_cast<double>(c.updates)},
+      {"system/episodes", static_cast<double>(c.episodes)},
+      {"system/policy_version", static_cast<double>(c.policy_version)},
+      {"system/policy_lag_p50", static_cast<double>(c.lag.p50)},
+      {"system/policy_lag_p90", static_cast<double>(c.lag.p90)},
+      {"system/policy_lag_max", static_cast<double>(c.lag.max)},
+      {"system/learner_wait_fraction", c.active_s > 0 ? c.wait_s / c.active_s : 0.0},
+      {"system/batches_received", static_cast<double>(c.batches_received)},
+      {"system/batches_ignored", static_cast<double>(c.batches_ignored)},
+      {"system/batches_ready", static_cast<double>(ready_count_)},
+      {"system/request_resends", static_cast<double>(c.resends)},
+      {"system/learner_drops", drops},
+      {"system/replay_size", static_cast<double>(replay_size_)},
+      {"system/replay_drops", static_cast<double>(replay_dropped_)},
+      {"system/write_timeouts",
+       static_cast<double>(requests_writer_.timeouts() + weights_writer_.timeouts())},
+  };
+  tensorboard_->add(c.env_steps, std::move(row));
+  tensorboard_->flush();
+  last_scalars_s_ = now;
+  last_scalars_steps_ = c.env_steps;
+  last_scalars_updates_ = c.updates;
 }
 
 void LearnerService::run(const std::atomic<bool>& stop) {
@@ -340,6 +393,7 @@ void LearnerService::run(const std::atomic<bool>& stop) {
   }
   checkpoint();
   publish_status();
+  if (tensorboard_ != nullptr) tensorboard_->close();
   spdlog::info("learner: stopped after {} updates (weight version {})", algorithm_->updates(),
                algorithm_->policy().version());
 }

@@ -16,6 +16,7 @@
 
 #include "common/dds/endpoint.h"
 #include "common/dds/validation.h"
+#include "common/tensorboard/event_writer.h"
 #include "learner/algorithm.h"
 #include "learner/metrics_csv.h"
 #include "learner/proto/checkpoint.pb.h"
@@ -24,7 +25,8 @@
 namespace cimarl {
 
 struct LearnerServiceOptions {
-  std::string run_dir;      // checkpoints, metrics.csv, learner_resume.json; empty: no files
+  // checkpoints, metrics.csv, learner_resume.json, tb/learner/; empty: no files
+  std::string run_dir;
   bool resume = true;       // resume from the latest good checkpoint in run_dir
   uint32_t learner_id = 0;  // tells this learner's batches apart; 0: the process id
   uint64_t instance_id = 0;
@@ -77,6 +79,8 @@ class LearnerService {
   void on_status(const cimarl_msg_Status& msg);
   void update_round();
   void log_metrics();
+  // The status counters as TensorBoard system/ scalars (tb/learner/), then a flush.
+  void write_system_scalars(const LearnerCounters& c);
   void maybe_checkpoint();
   int64_t total_episodes() const;
   int64_t total_env_steps() const;
@@ -113,6 +117,10 @@ class LearnerService {
   double start_s_ = 0, last_checkpoint_s_ = 0, last_status_s_ = 0;
   int64_t next_log_ = 0, next_checkpoint_ = 0;
   std::unique_ptr<MetricsCsv> csv_;
+  std::unique_ptr<EventFileWriter> tensorboard_;
+  double last_scalars_s_ = 0;
+  int64_t last_scalars_steps_ = 0, last_scalars_updates_ = 0;
+  uint64_t replay_size_ = 0, replay_dropped_ = 0;  // from replay's latest Status
 };
 
 }  // namespace cimarl

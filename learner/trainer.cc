@@ -9,6 +9,7 @@
 
 #include "common/config.h"
 #include "common/files.h"
+#include "common/tensorboard/tags.h"
 #include "learner/checkpoint.h"
 #include "learner/evaluate.h"
 #include "learner/state_io.h"
@@ -134,6 +135,7 @@ void Trainer::periodic_eval() {
   eval_metrics_[k++].value = static_cast<double>(episodes_);
   for (const MetricStat& m : r.metrics) eval_metrics_[k++].value = m.mean;
   eval_metrics_[k].value = r.return_mean;
+  eval_fresh_ = true;
   spdlog::info("episode {}: evaluation over {} episodes: {}", episodes_, r.episodes,
                describe_metrics(r));
 }
@@ -185,6 +187,12 @@ void Trainer::run(int64_t total_episodes) {
     csv_ = std::make_unique<MetricsCsv>(opt_.run_dir + "/metrics.csv",
                                         worker_->env().spec().metric_names, csv_columns());
   }
+  if (opt_.write_files && tensorboard_ == nullptr) {
+    tensorboard_ = std::make_unique<EventFileWriter>(opt_.run_dir + "/tb/train");
+  }
+  last_row_s_ = 0;
+  last_row_steps_ = env_steps_;
+  last_row_updates_ = algorithm_->updates();
   while (episodes_ < total_episodes) {
     step_once();
     // Episode counts change only in steps where some env ended an episode.
@@ -209,6 +217,7 @@ void Trainer::run(int64_t total_episodes) {
     }
   }
   if (logged_episodes_ > 0) log_metrics(true);
+  tensorboard_.reset();  // closes: everything queued is on disk
   if (opt_.progress) print_progress(true);
   if (opt_.write_files) save(true);
 }
@@ -220,9 +229,36 @@ void Trainer::log_metrics(bool /*force*/) {
                    sum_return_ / n, sum_metrics_};
   for (double& m : s.metrics) m /= n;
   csv_->write(s, csv_columns());
+  write_tensorboard_row(s);
   sum_return_ = 0;
   std::fill(sum_metrics_.begin(), sum_metrics_.end(), 0.0);
   logged_episodes_ = 0;
+}
+
+void Trainer::write_tensorboard_row(const EpisodeSummary& s) {
+  if (tensorboard_ == nullptr) return;
+  const std::vector<std::string>& names = worker_->env().spec().metric_names;
+  const double dt = std::max(1e-9, s.wall_s - last_row_s_);
+  std::vector<Scalar> row;
+  row.reserve(8 + names.size() + algorithm_->metrics().size() + eval_metrics_.size());
+  row.push_back({"train/return", s.episode_return});
+  for (size_t i = 0; i < names.size(); ++i) row.push_back({"train/" + names[i], s.metrics[i]});
+  for (const Metric& m : algorithm_->metrics()) row.push_back({metric_tag(m.name), m.value});
+  if (eval_fresh_) {
+    for (const Metric& m : eval_metrics_) row.push_back({metric_tag(m.name), m.value});
+    eval_fresh_ = false;
+  }
+  row.push_back({"system/env_steps_per_s", (s.env_steps - last_row_steps_) / dt});
+  row.push_back({"system/updates_per_s", (s.updates - last_row_updates_) / dt});
+  row.push_back({"system/episodes", static_cast<double>(s.episodes)});
+  row.push_back({"system/updates", static_cast<double>(s.updates)});
+  row.push_back({"system/replay_size", static_cast<double>(replay_->size())});
+  row.push_back({"system/tb_dropped", static_cast<double>(tensorboard_->dropped())});
+  tensorboard_->add(s.env_steps, std::move(row));
+  tensorboard_->flush();
+  last_row_s_ = s.wall_s;
+  last_row_steps_ = s.env_steps;
+  last_row_updates_ = s.updates;
 }
 
 void Trainer::print_progress(bool final_line) {

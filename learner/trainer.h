@@ -1,6 +1,6 @@
 // Single-process training: a RolloutWorker feeding a ReplayBuffer feeding an Algorithm,
 // on the schedule of ALGORITHMS.md (one update round per steps_per_update env steps after
-// warm-up), with metrics to CSV, checkpoints and exact resume.
+// warm-up), with metrics to CSV and TensorBoard (tb/train/), checkpoints and exact resume.
 #pragma once
 
 #include <atomic>
@@ -12,6 +12,7 @@
 
 #include "actor/rollout.h"
 #include "common/proto/config.pb.h"
+#include "common/tensorboard/event_writer.h"
 #include "learner/algorithm.h"
 #include "learner/metrics_csv.h"
 #include "learner/proto/checkpoint.pb.h"
@@ -23,8 +24,8 @@ struct TrainerOptions {
   std::string run_dir;                      // created if missing
   bool progress = true;                     // live progress line on stderr
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT) to stop at the next boundary
-  bool write_files = true;                  // false: no CSV, checkpoints or snapshot (tests)
-  sim::MakeEnvFn make_env;                  // empty: sim::make_env (tests give their own env)
+  bool write_files = true;  // false: no CSV, TensorBoard events, checkpoints or snapshot (tests)
+  sim::MakeEnvFn make_env;  // empty: sim::make_env (tests give their own env)
 };
 
 class Trainer {
@@ -62,6 +63,8 @@ class Trainer {
   void step_once();
   void maybe_update();
   void log_metrics(bool force);
+  // The same row as TensorBoard scalars (tb/train/), with the throughput since the last.
+  void write_tensorboard_row(const EpisodeSummary& s);
   // train.eval_every_episodes: evaluates the current policy into eval_metrics_.
   void periodic_eval();
   // The CSV's algorithm columns: the algorithm's metrics, then eval/* when evaluating.
@@ -90,6 +93,10 @@ class Trainer {
   double recent_return_ = 0, recent_metric_ = 0;
   int progress_metric_ = -1;  // index in the scenario's metric names; -1: none
   std::unique_ptr<MetricsCsv> csv_;
+  std::unique_ptr<EventFileWriter> tensorboard_;  // <run>/tb/train/
+  bool eval_fresh_ = false;                       // eval_metrics_ changed since the last row
+  double last_row_s_ = 0;
+  int64_t last_row_steps_ = 0, last_row_updates_ = 0;
   std::chrono::steady_clock::time_point start_, last_progress_;
   int64_t progress_steps_ = 0, progress_updates_ = 0;
 };

@@ -1,1 +1,3 @@
 cimarl_test(common_test SOURCES config_test.cc random_test.cc files_test.cc LIBS cimarl_common)
+cimarl_test(common_tensorboard_test SOURCES tensorboard/tfrecord_test.cc tensorboard/event_file_test.cc
+            LIBS cimarl_tensorboard)
