@@ -32,6 +32,7 @@ struct TrainArgs {
 
 struct EvalArgs {
   std::string checkpoint;
+  std::vector<std::string> sets;
   int episodes = 1000;
   int64_t seed = 12345;
   bool json = false;
@@ -92,10 +93,40 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
   ctx.exit_code = g_stop.load() ? 130 : 0;
 }
 
+// `eval --set`: the checkpoint's config with env.* fields changed (e.g. env.fidelity=dynamic,
+// a policy trained on planar evaluated on the dynamic robot). Other fields would change the
+// networks' shapes, the algorithm or the task the checkpoint was trained for: refused.
+config::ExperimentConfig with_eval_overrides(const config::ExperimentConfig& trained,
+                                             const std::vector<std::string>& sets,
+                                             const std::string& origin) {
+  config::ExperimentConfig cfg = trained;
+  for (const std::string& set : sets) {
+    const std::string field = set.substr(0, set.find('='));
+    if (field.rfind("env.", 0) != 0) {
+      throw ConfigError("--set " + set + ": field " + field +
+                        " cannot be changed at evaluation (it is part of what the checkpoint "
+                        "was trained as: shapes, algorithm, task); only env.* fields can");
+    }
+    apply_override(cfg, set);
+  }
+  const std::string where = origin + " with --set";
+  validate(cfg, where);
+  sim::check_env(cfg, where);
+  const sim::EnvSpec before = sim::scenario_spec(trained), after = sim::scenario_spec(cfg);
+  if (before.n_agents != after.n_agents || before.obs_dim != after.obs_dim ||
+      before.act_dim != after.act_dim) {
+    throw ConfigError(where +
+                      ": the env overrides change the observation or action shapes "
+                      "of scenario '" +
+                      cfg.scenario() + "'");
+  }
+  return cfg;
+}
+
 void run_eval(const EvalArgs& a, CommandContext& ctx) {
   std::string used;
   const proto::Checkpoint ckpt = read_checkpoint_or_run(a.checkpoint, &used);
-  const config::ExperimentConfig cfg = config_of(ckpt, used);
+  const config::ExperimentConfig cfg = with_eval_overrides(config_of(ckpt, used), a.sets, used);
   const sim::EnvSpec spec = sim::scenario_spec(cfg);  // shapes only: no world is built
   auto algorithm = make_algorithm(cfg, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
   algorithm->load(ckpt.learner());
@@ -104,6 +135,7 @@ void run_eval(const EvalArgs& a, CommandContext& ctx) {
   std::printf("checkpoint %s (%s on %s, %lld training episodes)\n", used.c_str(),
               cfg.algorithm().c_str(), cfg.scenario().c_str(),
               static_cast<long long>(ckpt.episodes()));
+  for (const std::string& set : a.sets) std::printf("evaluated with --set %s\n", set.c_str());
   std::printf("eval over %d episodes (seed %lld, no exploration): %s\n", r.episodes,
               static_cast<long long>(a.seed), describe_metrics(r).c_str());
   if (a.json) std::printf("%s\n", to_json(r).c_str());
@@ -133,6 +165,9 @@ void register_train_commands(CLI::App& app, CommandContext& ctx) {
       ->required();
   eval->add_option("--episodes", eargs->episodes, "Test episodes")->capture_default_str();
   eval->add_option("--seed", eargs->seed, "Seed of the test episodes")->capture_default_str();
+  eval->add_option("--set", eargs->sets,
+                   "Override an env field of the checkpoint's config, e.g. env.fidelity=dynamic "
+                   "(repeatable; other fields are refused)");
   eval->add_flag("--json", eargs->json, "Last line: one JSON object with the results");
   eval->callback([eargs, &ctx] { run_eval(*eargs, ctx); });
 }

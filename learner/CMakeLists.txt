@@ -21,7 +21,7 @@ target_link_libraries(cimarl_learner PUBLIC cimarl_nn cimarl_checkpoint_proto ci
                       cimarl_common)
 
 # Single-process training and evaluation: rollout + replay + algorithm.
-cimarl_library(cimarl_trainer trainer.cc evaluate.cc)
+cimarl_library(cimarl_trainer trainer.cc evaluate.cc periodic_eval.cc)
 target_link_libraries(cimarl_trainer PUBLIC cimarl_learner cimarl_actor cimarl_sim)
 # --- end algorithms -----------------------------------------------------------------------
 
@@ -31,5 +31,7 @@ cimarl_library(cimarl_service_context service_context.cc)
 target_link_libraries(cimarl_service_context PUBLIC cimarl_learner cimarl_sim cimarl_dds)
 # The learner role over DDS.
 cimarl_library(cimarl_learner_service learner_service.cc)
-target_link_libraries(cimarl_learner_service PUBLIC cimarl_service_context cimarl_learner)
+# cimarl_trainer: the periodic evaluation (learner/periodic_eval.h) in the learner process.
+target_link_libraries(cimarl_learner_service PUBLIC cimarl_service_context cimarl_learner
+                      cimarl_trainer)
 # --- end distributed roles ------------------------------------------------------------------

@@ -13,6 +13,9 @@ namespace {
 
 constexpr uint64_t kEvalStreamBase = 1ull << 48;  // far from every training stream
 constexpr int kNotCounted = -1;
+// Metrics that to_json also reports under their bare name (the mean): the TurtleBot3 rates,
+// by the names SCENARIOS.md gives them.
+constexpr const char* kBareMetrics[] = {"success_rate", "collision_rate"};
 
 void mean_std(const std::vector<double>& v, double* mean, double* std) {
   double s = 0;
@@ -99,6 +102,9 @@ std::string to_json(const EvalResult& r) {
      << "\", \"episodes\": " << r.episodes;
   for (const MetricStat& m : r.metrics) {
     os << ", \"" << m.name << "_mean\": " << m.mean << ", \"" << m.name << "_std\": " << m.std;
+  }
+  for (const char* bare : kBareMetrics) {
+    if (const MetricStat* m = r.metric(bare)) os << ", \"" << bare << "\": " << m->mean;
   }
   os << ", \"return_mean\": " << r.return_mean << "}";
   return os.str();

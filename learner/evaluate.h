@@ -42,7 +42,9 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
 
 // One JSON object with keys scenario, algorithm, episodes, then M_mean and M_std for each
 // metric M of the scenario (coverage_mean, coverage_std, distance_mean, distance_std for
-// the particle tasks), then return_mean.
+// the particle tasks; success_rate_mean ... steps_to_goal_std for turtlebot3_nav), then, for
+// turtlebot3_nav, success_rate and collision_rate (the means again, by SCENARIOS.md's
+// names), then return_mean.
 std::string to_json(const EvalResult& r);
 
 // "coverage 0.512 +- 0.100, distance 1.234 +- 0.456, return -12.345": the metrics and the

@@ -51,6 +51,7 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
   lags_.reserve(kLagWindow);
   next_log_ = ctx_.cfg.train().log_every_episodes();
   next_checkpoint_ = ctx_.cfg.train().checkpoint_every_episodes();
+  periodic_eval_ = std::make_unique<PeriodicEval>(ctx_.cfg, ctx_.metric_names);
   if (!options_.run_dir.empty()) {
     make_dirs(options_.run_dir);
     if (options_.resume) resume_from_checkpoint();
@@ -58,7 +59,7 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
       write_file_atomic(options_.run_dir + "/config.pbtxt", to_text(ctx_.cfg));
     }
     csv_ = std::make_unique<MetricsCsv>(options_.run_dir + "/metrics.csv", ctx_.metric_names,
-                                        algorithm_->metrics());
+                                        csv_columns());
   }
   start_s_ = last_checkpoint_s_ = last_batch_s_ = monotonic_seconds();
 }
@@ -86,6 +87,7 @@ void LearnerService::resume_from_checkpoint() {
   const int64_t every_ckpt = ctx_.cfg.train().checkpoint_every_episodes();
   next_log_ = (ckpt.episodes() / every_log + 1) * every_log;
   next_checkpoint_ = (ckpt.episodes() / every_ckpt + 1) * every_ckpt;
+  periodic_eval_->resume_at(ckpt.episodes());
   write_file_atomic(options_.run_dir + "/learner_resume.json",
                     "{\"checkpoint\": \"" + used +
                         "\", \"updates\": " + std::to_string(resumed_updates_) +
@@ -240,10 +242,19 @@ int LearnerService::poll(std::chrono::nanoseconds wait) {
     take_all();
   }
   if (rounds > 0) {
+    // Evaluated before the CSV line so that the line of this episode count shows it.
+    periodic_eval_->maybe_run(total_episodes(), algorithm_->policy().block());
     log_metrics();
     maybe_checkpoint();
   }
   return rounds;
+}
+
+std::vector<Metric> LearnerService::csv_columns() const {
+  std::vector<Metric> columns = algorithm_->metrics();
+  const std::vector<Metric>& eval = periodic_eval_->columns();
+  columns.insert(columns.end(), eval.begin(), eval.end());
+  return columns;
 }
 
 void LearnerService::log_metrics() {
@@ -269,7 +280,7 @@ void LearnerService::log_metrics() {
     summary.episode_return /= n;
     for (double& m : summary.metrics) m /= n;
   }
-  csv_->write(summary, algorithm_->metrics());
+  csv_->write(summary, csv_columns());
   while (next_log_ <= episodes) next_log_ += ctx_.cfg.train().log_every_episodes();
 }
 

@@ -2,6 +2,8 @@
 // publishes the actors' weights with their version after every round, checkpoints (the
 // files of `cimarl train`, so `cimarl eval RUN_DIR` works) and resumes from the latest one.
 // Runs in its own process (`cimarl learner`) or beside the other roles in one (tests).
+// With train.eval_every_episodes it evaluates its current policy in-process as the trainer
+// does (learner/periodic_eval.h), on the episode count the workers report.
 #pragma once
 
 #include <atomic>
@@ -18,6 +20,7 @@
 #include "common/dds/validation.h"
 #include "learner/algorithm.h"
 #include "learner/metrics_csv.h"
+#include "learner/periodic_eval.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "learner/service_context.h"
 
@@ -77,6 +80,8 @@ class LearnerService {
   void on_status(const cimarl_msg_Status& msg);
   void update_round();
   void log_metrics();
+  // The algorithm's metrics, then eval/* when evaluating during training.
+  std::vector<Metric> csv_columns() const;
   void maybe_checkpoint();
   int64_t total_episodes() const;
   int64_t total_env_steps() const;
@@ -112,6 +117,7 @@ class LearnerService {
   double first_round_s_ = -1, wait_s_ = 0;
   double start_s_ = 0, last_checkpoint_s_ = 0, last_status_s_ = 0;
   int64_t next_log_ = 0, next_checkpoint_ = 0;
+  std::unique_ptr<PeriodicEval> periodic_eval_;
   std::unique_ptr<MetricsCsv> csv_;
 };
 

@@ -10,13 +10,12 @@
 #include "common/config.h"
 #include "common/files.h"
 #include "learner/checkpoint.h"
-#include "learner/evaluate.h"
 #include "learner/state_io.h"
 
 namespace cimarl {
 namespace {
 
-constexpr uint64_t kWorkerStream = 0x4001, kSampleStream = 0x5001, kPeriodicEvalStream = 0x6001;
+constexpr uint64_t kWorkerStream = 0x4001, kSampleStream = 0x5001;
 constexpr int kKeepCheckpoints = 3;
 
 std::string replay_snapshot_path(const std::string& run_dir) {
@@ -73,10 +72,7 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
       (episodes_ / cfg_.train().log_every_episodes() + 1) * cfg_.train().log_every_episodes();
   next_checkpoint_ = (episodes_ / cfg_.train().checkpoint_every_episodes() + 1) *
                      cfg_.train().checkpoint_every_episodes();
-  if (cfg_.train().eval_every_episodes() > 0) {
-    next_eval_ =
-        (episodes_ / cfg_.train().eval_every_episodes() + 1) * cfg_.train().eval_every_episodes();
-  }
+  periodic_eval_->resume_at(episodes_);
   spdlog::info("resumed at episode {}, {} env steps, {} updates, replay {}", episodes_, env_steps_,
                algorithm_->updates(), replay_->size());
 }
@@ -110,48 +106,33 @@ void Trainer::init(const config::ExperimentConfig& cfg) {
       sim::metric_index(spec, cfg.train().progress_metric(), "train.progress_metric", "Trainer");
   next_log_ = cfg.train().log_every_episodes();
   next_checkpoint_ = cfg.train().checkpoint_every_episodes();
-  next_eval_ = cfg.train().eval_every_episodes();
-  if (next_eval_ > 0) {
-    eval_metrics_.push_back({"eval/episode", 0.0});
-    for (const auto& name : spec.metric_names) eval_metrics_.push_back({"eval/" + name, 0.0});
-    eval_metrics_.push_back({"eval/return", 0.0});
-  }
+  periodic_eval_ = std::make_unique<PeriodicEval>(cfg, spec.metric_names, opt_.make_env);
 }
 
 std::vector<Metric> Trainer::csv_columns() const {
   std::vector<Metric> columns = algorithm_->metrics();
-  columns.insert(columns.end(), eval_metrics_.begin(), eval_metrics_.end());
+  const std::vector<Metric>& eval = periodic_eval_->columns();
+  columns.insert(columns.end(), eval.begin(), eval.end());
   return columns;
-}
-
-void Trainer::periodic_eval() {
-  // Fixed test streams, apart from training's and from the final evaluation's default
-  // seed, so that successive evaluations see the same episodes.
-  const uint64_t seed = Rng::derive(cfg_.seed(), kPeriodicEvalStream).next_u64();
-  const EvalResult r = evaluate(cfg_, algorithm_->policy().block(),
-                                cfg_.train().eval_during_episodes(), seed, opt_.make_env);
-  size_t k = 0;
-  eval_metrics_[k++].value = static_cast<double>(episodes_);
-  for (const MetricStat& m : r.metrics) eval_metrics_[k++].value = m.mean;
-  eval_metrics_[k].value = r.return_mean;
-  spdlog::info("episode {}: evaluation over {} episodes: {}", episodes_, r.episodes,
-               describe_metrics(r));
 }
 
 Trainer::~Trainer() = default;
 
+void Trainer::update_round() {
+  for (int u = 0; u < cfg_.train().updates_per_round(); ++u) {
+    for (size_t k = 0; k < batches_.size(); ++k) {
+      replay_->sample_indices(sample_rng_, algorithm_->batch_size(), indices_.data());
+      replay_->gather(indices_.data(), algorithm_->batch_size(), batches_[k].data());
+    }
+    algorithm_->update_round(batch_ptrs_.data());
+  }
+  worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
+}
+
 void Trainer::maybe_update() {
   while (steps_since_update_ >= cfg_.train().steps_per_update()) {
     steps_since_update_ -= cfg_.train().steps_per_update();
-    if (replay_->size() < warmup_) continue;
-    for (int u = 0; u < cfg_.train().updates_per_round(); ++u) {
-      for (size_t k = 0; k < batches_.size(); ++k) {
-        replay_->sample_indices(sample_rng_, algorithm_->batch_size(), indices_.data());
-        replay_->gather(indices_.data(), algorithm_->batch_size(), batches_[k].data());
-      }
-      algorithm_->update_round(batch_ptrs_.data());
-    }
-    worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
+    if (replay_->size() >= warmup_) update_round();
   }
 }
 
@@ -189,10 +170,7 @@ void Trainer::run(int64_t total_episodes) {
     step_once();
     // Episode counts change only in steps where some env ended an episode.
     if (worker_->finished().empty()) continue;
-    if (next_eval_ > 0 && episodes_ >= next_eval_) {
-      periodic_eval();
-      while (next_eval_ <= episodes_) next_eval_ += cfg_.train().eval_every_episodes();
-    }
+    periodic_eval_->maybe_run(episodes_, algorithm_->policy().block());
     if (episodes_ >= next_log_) {
       log_metrics(false);
       while (next_log_ <= episodes_) next_log_ += cfg_.train().log_every_episodes();

@@ -14,6 +14,7 @@
 #include "common/proto/config.pb.h"
 #include "learner/algorithm.h"
 #include "learner/metrics_csv.h"
+#include "learner/periodic_eval.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "replay/replay_buffer.h"
 
@@ -44,6 +45,9 @@ class Trainer {
 
   // Trains exactly until the next update round has been done (tests of resume).
   void run_until_updates(int64_t updates);
+  // One update round (train.updates_per_round updates) now, on the replay as it is, without
+  // stepping the envs; the worker takes the new policy (tests of resume mid-episode).
+  void update_round();
 
   const Algorithm& algorithm() const { return *algorithm_; }
   const ReplayBuffer& replay() const { return *replay_; }
@@ -62,8 +66,6 @@ class Trainer {
   void step_once();
   void maybe_update();
   void log_metrics(bool force);
-  // train.eval_every_episodes: evaluates the current policy into eval_metrics_.
-  void periodic_eval();
   // The CSV's algorithm columns: the algorithm's metrics, then eval/* when evaluating.
   std::vector<Metric> csv_columns() const;
   void print_progress(bool final_line);
@@ -76,8 +78,8 @@ class Trainer {
   Rng sample_rng_;
   int64_t warmup_ = 0;
   int64_t episodes_ = 0, env_steps_ = 0, steps_since_update_ = 0;
-  int64_t next_log_ = 0, next_checkpoint_ = 0, next_eval_ = 0;
-  std::vector<Metric> eval_metrics_;  // eval/episode, eval/<metric>..., eval/return
+  int64_t next_log_ = 0, next_checkpoint_ = 0;
+  std::unique_ptr<PeriodicEval> periodic_eval_;  // train.eval_every_episodes
   std::vector<float> rows_;
   std::vector<std::vector<float>> batches_;
   std::vector<const float*> batch_ptrs_;
