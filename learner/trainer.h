@@ -15,6 +15,7 @@
 #include "common/tensorboard/event_writer.h"
 #include "learner/algorithm.h"
 #include "learner/metrics_csv.h"
+#include "learner/periodic_eval.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "replay/replay_buffer.h"
 
@@ -45,6 +46,9 @@ class Trainer {
 
   // Trains exactly until the next update round has been done (tests of resume).
   void run_until_updates(int64_t updates);
+  // One update round (train.updates_per_round updates) now, on the replay as it is, without
+  // stepping the envs; the worker takes the new policy (tests of resume mid-episode).
+  void update_round();
 
   const Algorithm& algorithm() const { return *algorithm_; }
   const ReplayBuffer& replay() const { return *replay_; }
@@ -65,8 +69,6 @@ class Trainer {
   void log_metrics(bool force);
   // The same row as TensorBoard scalars (tb/train/), with the throughput since the last.
   void write_tensorboard_row(const EpisodeSummary& s);
-  // train.eval_every_episodes: evaluates the current policy into eval_metrics_.
-  void periodic_eval();
   // The CSV's algorithm columns: the algorithm's metrics, then eval/* when evaluating.
   std::vector<Metric> csv_columns() const;
   void print_progress(bool final_line);
@@ -79,8 +81,8 @@ class Trainer {
   Rng sample_rng_;
   int64_t warmup_ = 0;
   int64_t episodes_ = 0, env_steps_ = 0, steps_since_update_ = 0;
-  int64_t next_log_ = 0, next_checkpoint_ = 0, next_eval_ = 0;
-  std::vector<Metric> eval_metrics_;  // eval/episode, eval/<metric>..., eval/return
+  int64_t next_log_ = 0, next_checkpoint_ = 0;
+  std::unique_ptr<PeriodicEval> periodic_eval_;  // train.eval_every_episodes
   std::vector<float> rows_;
   std::vector<std::vector<float>> batches_;
   std::vector<const float*> batch_ptrs_;
@@ -94,7 +96,7 @@ class Trainer {
   int progress_metric_ = -1;  // index in the scenario's metric names; -1: none
   std::unique_ptr<MetricsCsv> csv_;
   std::unique_ptr<EventFileWriter> tensorboard_;  // <run>/tb/train/
-  bool eval_fresh_ = false;                       // eval_metrics_ changed since the last row
+  bool eval_fresh_ = false;                       // an evaluation since the last row
   double last_row_s_ = 0;
   int64_t last_row_steps_ = 0, last_row_updates_ = 0;
   std::chrono::steady_clock::time_point start_, last_progress_;
