@@ -14,3 +14,11 @@ target_link_libraries(cimarl_experiment PUBLIC cimarl_experiment_proto cimarl_co
                       PRIVATE nlohmann_json::nlohmann_json)
 target_sources(cimarl PRIVATE experiment_commands.cc)
 target_link_libraries(cimarl PRIVATE cimarl_experiment)
+# `cimarl render`: episodes recorded through VectorEnv::scene and drawn with cairo (the
+# only target that links cairo).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+cimarl_library(cimarl_render render/episode_trace.cc render/draw.cc)
+target_link_libraries(cimarl_render PUBLIC cimarl_learner cimarl_sim PRIVATE PkgConfig::CAIRO)
+target_sources(cimarl PRIVATE render_commands.cc)
+target_link_libraries(cimarl PRIVATE cimarl_render)

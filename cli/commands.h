@@ -18,6 +18,8 @@ void register_dds_commands(CLI::App& app, CommandContext& ctx);    // worker, re
                                                                    // launch, dds-config
 // experiment: the runs of a plan and their results (cli/experiment/).
 void register_experiment_commands(CLI::App& app, CommandContext& ctx);
+// render: test episodes of a checkpoint drawn as SVG and PNG (cli/render/).
+void register_render_commands(CLI::App& app, CommandContext& ctx);
 
 }  // namespace cimarl::cli
 

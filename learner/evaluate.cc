@@ -11,7 +11,6 @@
 namespace cimarl {
 namespace {
 
-constexpr uint64_t kEvalStreamBase = 1ull << 48;  // far from every training stream
 constexpr int kNotCounted = -1;
 
 void mean_std(const std::vector<double>& v, double* mean, double* std) {

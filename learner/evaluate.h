@@ -12,6 +12,10 @@
 
 namespace cimarl {
 
+// Env k of an evaluation draws its episodes from stream kEvalStreamBase + k of the seed, far
+// from every training stream.
+inline constexpr uint64_t kEvalStreamBase = 1ull << 48;
+
 struct MetricStat {
   std::string name;  // one of the scenario's metric names
   double mean = 0, std = 0;

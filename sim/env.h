@@ -21,6 +21,7 @@
 
 #include "common/proto/config.pb.h"
 #include "common/random.h"
+#include "sim/scene.h"
 
 namespace cimarl::sim {
 
@@ -76,6 +77,11 @@ class VectorEnv {
   // called at every episode end).
   virtual void get_env_rng(int /*env*/, uint64_t* /*out*/) const {}
   virtual void set_env_rng(int /*env*/, const uint64_t* /*words*/) {}
+
+  // Writes what env `env` looks like now (after its last step; after an episode end, before
+  // reset_done()) into *out and returns true; false when the simulator draws nothing.
+  // Allocates; for renderers, never called on the training path.
+  virtual bool scene(int /*env*/, SceneFrame* /*out*/) const { return false; }
 
   // All envs' streams, env-major (rng_words_per_env() words per env).
   std::vector<uint64_t> rng_state() const;

@@ -171,4 +171,33 @@ void ParticleEnv::get_state(int env, double* agent_pos, double* agent_vel,
   }
 }
 
+bool ParticleEnv::scene(int env, SceneFrame* out) const {
+  if (env < 0 || env >= num_envs()) {
+    throw std::out_of_range("ParticleEnv::scene: env " + std::to_string(env) + " not in [0, " +
+                            std::to_string(num_envs()) + ")");
+  }
+  const ScenarioLayout& layout = scenario_->layout();
+  // Episodes start in [-1, 1]^2; the world has no walls.
+  *out = SceneFrame{};
+  out->step = episode_step_[static_cast<size_t>(env)];
+  out->agents.resize(static_cast<size_t>(state_.n_agents));
+  for (int a = 0; a < state_.n_agents; ++a) {
+    SceneAgent& agent = out->agents[static_cast<size_t>(a)];
+    const size_t i = state_.at(a, env);
+    agent.position = {state_.agent_px[i], state_.agent_py[i]};
+    agent.radius = layout.agent_size;
+  }
+  out->targets.resize(static_cast<size_t>(state_.n_landmarks));
+  for (int l = 0; l < state_.n_landmarks; ++l) {
+    SceneTarget& target = out->targets[static_cast<size_t>(l)];
+    const size_t i = state_.at(l, env);
+    target.kind =
+        layout.landmarks_are_areas ? SceneTarget::Kind::kArea : SceneTarget::Kind::kLandmark;
+    target.position = {state_.landmark_px[i], state_.landmark_py[i]};
+    target.radius = layout.landmark_size;
+    target.reach_radius = layout.landmark_reach;
+  }
+  return true;
+}
+
 }  // namespace cimarl::sim::particle

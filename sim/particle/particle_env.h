@@ -49,6 +49,9 @@ class ParticleEnv final : public VectorEnv {
   void set_state(int env, const double* agent_pos, const double* agent_vel,
                  const double* landmark_pos);
   void get_state(int env, double* agent_pos, double* agent_vel, double* landmark_pos) const;
+  // Agents (positions, radius) and landmarks or target areas; the view is [-1, 1]^2.
+  bool scene(int env, SceneFrame* out) const override;
+
   const WorldState& world() const { return state_; }
   const Scenario& scenario() const { return *scenario_; }
 

@@ -19,6 +19,10 @@ struct ScenarioLayout {
   int n_landmarks = 0;          // landmarks or target areas
   double agent_size = 0.15;     // radius of every agent (movable, colliding)
   double landmark_size = 0.05;  // radius of landmarks / target areas (fixed, not colliding)
+  // For drawing (VectorEnv::scene): landmarks are areas agents gather in, or points an agent
+  // covers when its centre is within landmark_reach of them.
+  bool landmarks_are_areas = false;
+  double landmark_reach = 0.0;
   int obs_dim = 0;
   int episode_length = 0;
   std::vector<std::string> metric_names;

@@ -25,6 +25,7 @@ const EnvOptions& checked(const EnvOptions& options) {
 
 // Restarts of the goal set per episode; options were probed with far fewer.
 constexpr int kGoalRestarts = 1000;
+constexpr double kTwoPi = 6.283185307179586;
 
 }  // namespace
 
@@ -230,6 +231,55 @@ const double* NavEnv::goal(int env, int robot) const {
 
 Outcome NavEnv::outcome(int env, int robot) const {
   return envs_.at(static_cast<size_t>(env))->outcome.at(static_cast<size_t>(robot));
+}
+
+}  // namespace cimarl::sim::turtlebot3
+
+namespace cimarl::sim::turtlebot3 {
+
+bool NavEnv::scene(int env, SceneFrame* out) const {
+  if (env < 0 || env >= num_envs()) {
+    throw std::out_of_range("NavEnv::scene: env " + std::to_string(env) + " not in [0, " +
+                            std::to_string(num_envs()) + ")");
+  }
+  const size_t i = static_cast<size_t>(env);
+  const size_t m = envs_.size();
+  const Arena& a = *envs_[i];
+  *out = SceneFrame{};
+  out->x_min = out->y_min = -params_.arena_half;
+  out->x_max = out->y_max = params_.arena_half;
+  out->walls = true;
+  out->step = episode_step_[i];
+  out->agents.resize(kRobots);
+  out->targets.resize(kRobots);
+  for (int r = 0; r < kRobots; ++r) {
+    const size_t k = static_cast<size_t>(r);
+    const Pose2 p = a.world.pose(r);
+    SceneAgent& agent = out->agents[k];
+    agent.position = {p.x, p.y};
+    agent.radius = params_.body_radius;
+    agent.has_heading = true;
+    agent.yaw = p.yaw;
+    agent.event = a.outcome[k] == Outcome::kReached    ? SceneEvent::kReached
+                  : a.outcome[k] == Outcome::kCollided ? SceneEvent::kCollided
+                                                       : SceneEvent::kNone;
+    // The last scan is in the observation (ranges / range_max), beam b at 2*pi*b/kBeams.
+    const float* obs = &observations_[(k * m + i) * kObsDim];
+    agent.ray_ends.resize(kBeams);
+    for (int b = 0; b < kBeams; ++b) {
+      const double range = static_cast<double>(obs[b]) * params_.range_max;
+      const double angle = p.yaw + kTwoPi * b / kBeams;
+      agent.ray_ends[static_cast<size_t>(b)] = {p.x + range * std::cos(angle),
+                                                p.y + range * std::sin(angle)};
+    }
+    SceneTarget& goal = out->targets[k];
+    goal.kind = SceneTarget::Kind::kGoal;
+    goal.position = {a.goals[r][0], a.goals[r][1]};
+    goal.radius = 0.0;
+    goal.reach_radius = params_.goal_radius;
+    goal.agent = r;
+  }
+  return true;
 }
 
 }  // namespace cimarl::sim::turtlebot3

@@ -46,6 +46,9 @@ class NavEnv final : public VectorEnv {
   int rng_words_per_env() const override { return 4; }
   void get_env_rng(int env, uint64_t* out) const override;
   void set_env_rng(int env, const uint64_t* words) override;
+  // Robots (pose, body radius, outcome, the last scan as ray ends), goals with their reach
+  // radius, the walls.
+  bool scene(int env, SceneFrame* out) const override;
 
   // Test API. Puts env `env` at the start of an episode with robots at `poses` and
   // goals [robot][2] (not checked against the placement rules), writes observations.

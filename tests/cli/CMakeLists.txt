@@ -1,3 +1,5 @@
 cimarl_test(cli_train_test SOURCES train_eval_cli_test.cc LIBS cimarl_common nlohmann_json::nlohmann_json)
 cimarl_test(cli_experiment_test SOURCES experiment_test.cc experiment_stats_test.cc
             LIBS cimarl_experiment cimarl_common nlohmann_json::nlohmann_json)
+cimarl_test(cli_render_test SOURCES render_test.cc LIBS cimarl_render cimarl_common)
+add_dependencies(cli_render_test cimarl)

@@ -5,3 +5,4 @@ cimarl_test(sim_test
 # cli_test runs the cimarl program.
 add_dependencies(sim_test cimarl)
 cimarl_test(sim_turtlebot3_test SOURCES turtlebot3_test.cc LIBS cimarl_sim)
+cimarl_test(sim_scene_test SOURCES scene_test.cc LIBS cimarl_sim)

@@ -20,6 +20,7 @@ SimpleSpreadScenario::SimpleSpreadScenario(const SimpleSpreadOptions& options) :
   layout_.n_landmarks = kLandmarks;
   layout_.agent_size = kAgentSize;
   layout_.landmark_size = 0.05;
+  layout_.landmark_reach = kCoveredBelow;
   layout_.obs_dim = relative_observation_dim(kAgents, kLandmarks, kCommZeros);
   layout_.episode_length = 25;
   layout_.metric_names = {"coverage", "distance"};

@@ -32,6 +32,7 @@ class SparseDomainScenario final : public Scenario {
     layout_.n_landmarks = kAreas;
     layout_.agent_size = kAgentSize;
     layout_.landmark_size = kAreaRadius;
+    layout_.landmarks_are_areas = true;
     layout_.obs_dim = relative_observation_dim(kAgents, kAreas, 0);
     layout_.episode_length = 45;
     layout_.metric_names = {"coverage", "distance"};
