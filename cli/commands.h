@@ -20,6 +20,8 @@ void register_dds_commands(CLI::App& app, CommandContext& ctx);    // worker, re
 void register_experiment_commands(CLI::App& app, CommandContext& ctx);
 // tb-dump: the scalars of a TensorBoard event file (common/tensorboard/).
 void register_tb_commands(CLI::App& app, CommandContext& ctx);
+// render: test episodes of a checkpoint drawn as SVG and PNG (cli/render/).
+void register_render_commands(CLI::App& app, CommandContext& ctx);
 
 }  // namespace cimarl::cli
 

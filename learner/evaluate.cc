@@ -11,7 +11,6 @@
 namespace cimarl {
 namespace {
 
-constexpr uint64_t kEvalStreamBase = 1ull << 48;  // far from every training stream
 constexpr int kNotCounted = -1;
 // Metrics that to_json also reports under their bare name (the mean): the TurtleBot3 rates,
 // by the names SCENARIOS.md gives them.

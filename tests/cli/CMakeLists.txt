@@ -3,3 +3,5 @@ cimarl_test(cli_experiment_test SOURCES experiment_test.cc experiment_stats_test
             LIBS cimarl_experiment cimarl_common nlohmann_json::nlohmann_json)
 cimarl_test(cli_tensorboard_test SOURCES tensorboard_cli_test.cc
             LIBS cimarl_tensorboard cimarl_common nlohmann_json::nlohmann_json)
+cimarl_test(cli_render_test SOURCES render_test.cc LIBS cimarl_render cimarl_common)
+add_dependencies(cli_render_test cimarl)
