@@ -234,18 +234,21 @@ int LearnerService::poll(std::chrono::nanoseconds wait) {
     take_all();
   }
   int rounds = 0;
+  const double status_period = ctx_.cfg.dds().status_period_ms() / 1000.0;
   while (ready_count_ >= round) {
     if (first_round_s_ < 0) first_round_s_ = monotonic_seconds();
     update_round();
     ++rounds;
     ensure_requests();  // keep replay busy while the next round computes
     take_all();
-  }
-  if (rounds > 0) {
+    // After every round, not once the ready batches run out: a learner slower than the
+    // workers (DART episodes on a loaded machine) may always have a round ready, and its
+    // evaluations, CSV lines, checkpoints and heartbeat must not wait for that to end.
     // Evaluated before the CSV line so that the line of this episode count shows it.
     periodic_eval_->maybe_run(total_episodes(), algorithm_->policy().block());
     log_metrics();
     maybe_checkpoint();
+    if (monotonic_seconds() - last_status_s_ >= status_period) publish_status();
   }
   return rounds;
 }
