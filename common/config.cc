@@ -12,21 +12,6 @@ namespace {
 
 namespace pb = google::protobuf;
 
-class CollectErrors : public pb::io::ErrorCollector {
- public:
-  void AddError(int line, int column, const std::string& message) override {
-    if (first_.empty()) {
-      first_ = "line " + std::to_string(line + 1) + ", column " + std::to_string(column + 1) +
-               ": " + message;
-    }
-  }
-  void AddWarning(int, int, const std::string&) override {}
-  const std::string& first() const { return first_; }
-
- private:
-  std::string first_;
-};
-
 std::string field_names(const pb::Descriptor* d) {
   std::string out;
   for (int i = 0; i < d->field_count(); ++i) {
@@ -41,7 +26,7 @@ std::string field_names(const pb::Descriptor* d) {
 config::ExperimentConfig parse_config_text(const std::string& text, const std::string& origin) {
   config::ExperimentConfig cfg;
   pb::TextFormat::Parser parser;
-  CollectErrors errors;
+  FirstParseError errors;
   parser.RecordErrorsTo(&errors);
   if (!parser.ParseFromString(text, &cfg)) {
     throw ConfigError(origin + ": " + errors.first());
@@ -98,7 +83,7 @@ void apply_override(config::ExperimentConfig& cfg, const std::string& assignment
       }
       pb::TextFormat::Parser parser;
       parser.AllowPartialMessage(true);
-      CollectErrors errors;
+      FirstParseError errors;
       parser.RecordErrorsTo(&errors);
       std::unique_ptr<pb::Message> scratch(msg->New());
       if (!parser.ParseFromString(snippet, scratch.get())) {

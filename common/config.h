@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include <google/protobuf/io/tokenizer.h>
+
 #include "common/proto/config.pb.h"
 
 namespace cimarl {
@@ -12,6 +14,23 @@ namespace cimarl {
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+// Keeps the first error of a Protobuf text-format parse as "line L, column C: message" (for
+// messages that name the file, line and field); warnings are ignored.
+class FirstParseError : public google::protobuf::io::ErrorCollector {
+ public:
+  void AddError(int line, int column, const std::string& message) override {
+    if (first_.empty()) {
+      first_ = "line " + std::to_string(line + 1) + ", column " + std::to_string(column + 1) +
+               ": " + message;
+    }
+  }
+  void AddWarning(int, int, const std::string&) override {}
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string first_;
 };
 
 // Parses a text-format ExperimentConfig. `origin` names the source in error messages.

@@ -18,21 +18,6 @@ namespace {
 
 namespace pb = google::protobuf;
 
-class FirstError : public pb::io::ErrorCollector {
- public:
-  void AddError(int line, int column, const std::string& message) override {
-    if (first_.empty()) {
-      first_ = "line " + std::to_string(line + 1) + ", column " + std::to_string(column + 1) +
-               ": " + message;
-    }
-  }
-  void AddWarning(int, int, const std::string&) override {}
-  const std::string& first() const { return first_; }
-
- private:
-  std::string first_;
-};
-
 std::string quoted(const std::string& s) { return "\"" + s + "\""; }
 
 std::string replace_all(std::string s, const std::string& from, const std::string& to) {
@@ -189,7 +174,7 @@ std::string RunSpec::name() const {
 Plan parse_plan_text(const std::string& text, const std::string& origin) {
   Plan plan;
   pb::TextFormat::Parser parser;
-  FirstError errors;
+  FirstParseError errors;
   parser.RecordErrorsTo(&errors);
   if (!parser.ParseFromString(text, &plan)) throw PlanError(origin + ": " + errors.first());
   return plan;

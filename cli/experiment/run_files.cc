@@ -1,5 +1,6 @@
 #include "cli/experiment/run_files.h"
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -164,6 +165,20 @@ void add_wall(const RunSpec& run, double train_s, double eval_s) {
   j["train_s"] = w.train_s + train_s;
   j["eval_s"] = w.eval_s + eval_s;
   write_file_atomic(run.wall_path(), j.dump() + "\n");
+}
+
+std::string duration_text(double s) {
+  if (s < 0) return "?";
+  const long long t = static_cast<long long>(s + 0.5);
+  char buf[64];
+  if (t >= 3600) {
+    std::snprintf(buf, sizeof buf, "%lldh%02lldm", t / 3600, (t / 60) % 60);
+  } else if (t >= 60) {
+    std::snprintf(buf, sizeof buf, "%lldm%02llds", t / 60, t % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%llds", t);
+  }
+  return buf;
 }
 
 }  // namespace cimarl::experiment

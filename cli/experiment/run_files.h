@@ -56,4 +56,7 @@ struct WallTime {
 WallTime read_wall(const RunSpec& run);
 void add_wall(const RunSpec& run, double train_s, double eval_s);
 
+// "1h05m", "3m07s", "42s" ("?" for a negative time): run times in progress and results.
+std::string duration_text(double seconds);
+
 }  // namespace cimarl::experiment

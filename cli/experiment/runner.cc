@@ -29,20 +29,6 @@ double seconds_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-std::string duration_text(double s) {
-  if (s < 0) return "?";
-  const long long t = static_cast<long long>(s + 0.5);
-  char buf[64];
-  if (t >= 3600) {
-    std::snprintf(buf, sizeof buf, "%lldh%02lldm", t / 3600, (t / 60) % 60);
-  } else if (t >= 60) {
-    std::snprintf(buf, sizeof buf, "%lldm%02llds", t / 60, t % 60);
-  } else {
-    std::snprintf(buf, sizeof buf, "%llds", t);
-  }
-  return buf;
-}
-
 std::string tail_lines(const std::string& path, int n) {
   std::ifstream in(path);
   std::deque<std::string> lines;

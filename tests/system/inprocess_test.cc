@@ -41,7 +41,8 @@ TEST(SystemInProcess, TrainsWithCountsThatAgreeAndLearns) {
   // One thread drives all three roles in turn: no data races on the counters read below.
   std::atomic<bool> never{false};
   constexpr uint64_t kEpisodes = 4000;
-  const double deadline = now_s() + 90;
+  // Bounded in time; about 30 s on an idle 2-core machine, the margin is for a loaded one.
+  const double deadline = now_s() + 300;
   learner.publish_weights();
   double last_status = 0;
   while (worker.counters().episodes < kEpisodes && now_s() < deadline) {

@@ -63,7 +63,7 @@ TEST(SystemInProcess, TurtleBot3TransitionsFlowUpdatesHappenAndTheLearnerEvaluat
   std::atomic<bool> never{false};
   constexpr uint64_t kEpisodes = 10;
   const auto now_s = [] { return monotonic_seconds(); };
-  const double deadline = now_s() + 60;
+  const double deadline = now_s() + 240;  // a few seconds idle; margin for a loaded machine
   learner.publish_weights();
   double last_status = 0;
   while ((worker.counters().episodes < kEpisodes || learner.counters().updates < 5) &&
