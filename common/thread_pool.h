@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <cstdint>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -20,6 +21,15 @@ class ThreadPool {
   ThreadPool& operator=(const ThreadPool&) = delete;
 
   int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  // Boundaries of threads() near-equal contiguous slices of [0, n): slice s is
+  // [b[s], b[s + 1]), so each thread steps its own range of envs.
+  std::vector<int> slice_bounds(int n) const {
+    std::vector<int> b;
+    for (int s = 0; s <= threads(); ++s)
+      b.push_back(static_cast<int>(static_cast<int64_t>(n) * s / threads()));
+    return b;
+  }
 
   // Calls task(i) for i in [0, n); tasks are taken in order by whichever thread is free.
   void run(int n, const std::function<void(int)>& task);

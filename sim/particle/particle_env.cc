@@ -69,10 +69,7 @@ ParticleEnv::ParticleEnv(std::unique_ptr<const Scenario> scenario, const EnvOpti
   episode_done_.assign(m, 0);
   metrics_.assign(m * layout.metric_names.size(), 0.0);
   episode_step_.assign(m, 0);
-  const int slices = pool_.threads();
-  for (int s = 0; s <= slices; ++s) {
-    slice_begin_.push_back(static_cast<int>(static_cast<int64_t>(options.num_envs) * s / slices));
-  }
+  slice_begin_ = pool_.slice_bounds(options.num_envs);
   reset_all();
 }
 
