@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -101,6 +102,19 @@ struct EnvOptions {
   double goal_range = 1.6;          // env.goal_range (TurtleBot3 world)
   double goal_separation = 0.6;     // env.goal_separation (TurtleBot3 world)
 };
+
+// Throws std::invalid_argument naming the field unless num_envs >= 1 and threads >= 1
+// (every simulator's batch checks this at construction).
+inline void check_batch_options(const EnvOptions& options) {
+  if (options.num_envs < 1) {
+    throw std::invalid_argument("EnvOptions.num_envs must be >= 1, got " +
+                                std::to_string(options.num_envs));
+  }
+  if (options.threads < 1) {
+    throw std::invalid_argument("EnvOptions.threads must be >= 1, got " +
+                                std::to_string(options.threads));
+  }
+}
 
 // The options an experiment's config gives: scenario, env section, rollout.envs and
 // rollout.threads, seed; stream_base 0. Callers change what differs (num_envs, seed,

@@ -12,14 +12,7 @@ namespace {
 std::unique_ptr<const Scenario> checked(std::unique_ptr<const Scenario> scenario,
                                         const EnvOptions& options) {
   if (!scenario) throw std::invalid_argument("ParticleEnv: no scenario");
-  if (options.num_envs < 1) {
-    throw std::invalid_argument("EnvOptions.num_envs must be >= 1, got " +
-                                std::to_string(options.num_envs));
-  }
-  if (options.threads < 1) {
-    throw std::invalid_argument("EnvOptions.threads must be >= 1, got " +
-                                std::to_string(options.threads));
-  }
+  check_batch_options(options);
   return scenario;
 }
 

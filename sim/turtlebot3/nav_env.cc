@@ -12,14 +12,7 @@ namespace cimarl::sim::turtlebot3 {
 namespace {
 
 const EnvOptions& checked(const EnvOptions& options) {
-  if (options.num_envs < 1) {
-    throw std::invalid_argument("EnvOptions.num_envs must be >= 1, got " +
-                                std::to_string(options.num_envs));
-  }
-  if (options.threads < 1) {
-    throw std::invalid_argument("EnvOptions.threads must be >= 1, got " +
-                                std::to_string(options.threads));
-  }
+  check_batch_options(options);
   return options;
 }
 

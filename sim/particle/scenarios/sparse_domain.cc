@@ -72,27 +72,14 @@ class SparseDomainScenario final : public Scenario {
       return;
     }
     const size_t m = static_cast<size_t>(state.num_envs);
-    const double* px = state.agent_px.data();
-    const double* py = state.agent_py.data();
-    const double* lx = state.landmark_px.data();
-    const double* ly = state.landmark_py.data();
     for (size_t e = static_cast<size_t>(begin); e < static_cast<size_t>(end); ++e) {
+      const Occupancy o = occupancy(state, e);
       double shared = 0.0;
       for (int k = 0; k < kAreas; ++k) {
-        double inside = 0.0;
-        for (int a = 0; a < kAgents; ++a) {
-          const double dx = px[a * m + e] - lx[k * m + e];
-          const double dy = py[a * m + e] - ly[k * m + e];
-          inside += std::sqrt(dx * dx + dy * dy) < kAreaRadius ? 1.0 : 0.0;
-        }
-        shared += inside >= 2.0 ? 1.0 : (inside == 1.0 ? 0.1 : 0.0);
+        shared += o.inside[k] >= 2 ? 1.0 : (o.inside[k] == 1 ? 0.1 : 0.0);
       }
       for (int a = 0; a < kAgents; ++a) {
-        for (int b = a + 1; b < kAgents; ++b) {
-          const double dx = px[a * m + e] - px[b * m + e];
-          const double dy = py[a * m + e] - py[b * m + e];
-          shared -= std::sqrt(dx * dx + dy * dy) < 2 * kAgentSize ? 1.0 : 0.0;
-        }
+        for (int b = a + 1; b < kAgents; ++b) shared -= collide(state, e, a, b) ? 1.0 : 0.0;
       }
       for (int a = 0; a < kAgents; ++a) reward[a * m + e] = shared;
     }
@@ -120,33 +107,44 @@ class SparseDomainScenario final : public Scenario {
   }
 
  private:
+  // Which agents are inside which area of env e, and how many per area.
+  struct Occupancy {
+    bool in[kAreas][kAgents];
+    int inside[kAreas];
+  };
+  static Occupancy occupancy(const WorldState& state, size_t e) {
+    const size_t m = static_cast<size_t>(state.num_envs);
+    Occupancy o{};
+    for (int k = 0; k < kAreas; ++k) {
+      for (int a = 0; a < kAgents; ++a) {
+        const double dx = state.agent_px[a * m + e] - state.landmark_px[k * m + e];
+        const double dy = state.agent_py[a * m + e] - state.landmark_py[k * m + e];
+        o.in[k][a] = std::sqrt(dx * dx + dy * dy) < kAreaRadius;
+        o.inside[k] += o.in[k][a] ? 1 : 0;
+      }
+    }
+    return o;
+  }
+
+  // Agents a and b of env e closer than the sum of their radii.
+  static bool collide(const WorldState& state, size_t e, int a, int b) {
+    const size_t m = static_cast<size_t>(state.num_envs);
+    const double dx = state.agent_px[a * m + e] - state.agent_px[b * m + e];
+    const double dy = state.agent_py[a * m + e] - state.agent_py[b * m + e];
+    return std::sqrt(dx * dx + dy * dy) < 2 * kAgentSize;
+  }
+
   static void individual_reward(const WorldState& state, int begin, int end, double* reward) {
     const size_t m = static_cast<size_t>(state.num_envs);
-    const double* px = state.agent_px.data();
-    const double* py = state.agent_py.data();
-    const double* lx = state.landmark_px.data();
-    const double* ly = state.landmark_py.data();
     for (size_t e = static_cast<size_t>(begin); e < static_cast<size_t>(end); ++e) {
-      bool in[kAreas][kAgents];
-      int inside[kAreas] = {};
-      for (int k = 0; k < kAreas; ++k) {
-        for (int a = 0; a < kAgents; ++a) {
-          const double dx = px[a * m + e] - lx[k * m + e];
-          const double dy = py[a * m + e] - ly[k * m + e];
-          in[k][a] = std::sqrt(dx * dx + dy * dy) < kAreaRadius;
-          inside[k] += in[k][a] ? 1 : 0;
-        }
-      }
+      const Occupancy o = occupancy(state, e);
       for (int a = 0; a < kAgents; ++a) {
         double r = 0.0;
         for (int k = 0; k < kAreas; ++k) {
-          if (in[k][a]) r += inside[k] >= 2 ? 1.0 : 0.1;
+          if (o.in[k][a]) r += o.inside[k] >= 2 ? 1.0 : 0.1;
         }
         for (int b = 0; b < kAgents; ++b) {
-          if (b == a) continue;
-          const double dx = px[a * m + e] - px[b * m + e];
-          const double dy = py[a * m + e] - py[b * m + e];
-          r -= std::sqrt(dx * dx + dy * dy) < 2 * kAgentSize ? 1.0 : 0.0;
+          if (b != a && collide(state, e, a, b)) r -= 1.0;
         }
         reward[a * m + e] = r;
       }
