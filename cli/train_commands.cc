@@ -36,6 +36,7 @@ struct EvalArgs {
   int episodes = 1000;
   int64_t seed = 12345;
   bool json = false;
+  bool untrained = false;
 };
 
 std::string default_run_dir(const config::ExperimentConfig& cfg) {
@@ -128,13 +129,21 @@ void run_eval(const EvalArgs& a, CommandContext& ctx) {
   const proto::Checkpoint ckpt = read_checkpoint_or_run(a.checkpoint, &used);
   const config::ExperimentConfig cfg = with_eval_overrides(config_of(ckpt, used), a.sets, used);
   const sim::EnvSpec spec = sim::scenario_spec(cfg);  // shapes only: no world is built
+  // --untrained: the networks as the run started them (the config's seed, nothing loaded),
+  // the baseline a trained policy is compared with on the same test episodes.
   auto algorithm = make_algorithm(cfg, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
-  algorithm->load(ckpt.learner());
+  if (!a.untrained) algorithm->load(ckpt.learner());
   const EvalResult r =
       evaluate(cfg, algorithm->policy().block(), a.episodes, static_cast<uint64_t>(a.seed));
-  std::printf("checkpoint %s (%s on %s, %lld training episodes)\n", used.c_str(),
-              cfg.algorithm().c_str(), cfg.scenario().c_str(),
-              static_cast<long long>(ckpt.episodes()));
+  if (a.untrained) {
+    std::printf("untrained policy of %s (%s on %s, seed %llu, initial weights)\n", used.c_str(),
+                cfg.algorithm().c_str(), cfg.scenario().c_str(),
+                static_cast<unsigned long long>(cfg.seed()));
+  } else {
+    std::printf("checkpoint %s (%s on %s, %lld training episodes)\n", used.c_str(),
+                cfg.algorithm().c_str(), cfg.scenario().c_str(),
+                static_cast<long long>(ckpt.episodes()));
+  }
   for (const std::string& set : a.sets) std::printf("evaluated with --set %s\n", set.c_str());
   std::printf("eval over %d episodes (seed %lld, no exploration): %s\n", r.episodes,
               static_cast<long long>(a.seed), describe_metrics(r).c_str());
@@ -169,6 +178,9 @@ void register_train_commands(CLI::App& app, CommandContext& ctx) {
                    "Override an env field of the checkpoint's config, e.g. env.fidelity=dynamic "
                    "(repeatable; other fields are refused)");
   eval->add_flag("--json", eargs->json, "Last line: one JSON object with the results");
+  eval->add_flag("--untrained", eargs->untrained,
+                 "Evaluate the run's initial policy instead (the checkpoint's config and seed, "
+                 "no weights loaded): the baseline for the same test episodes");
   eval->callback([eargs, &ctx] { run_eval(*eargs, ctx); });
 }
 

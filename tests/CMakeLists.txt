@@ -19,3 +19,10 @@ endforeach()
 
 # Lint in the test suite: every tracked source is clang-formatted (deploy/lint.sh).
 add_test(NAME lint.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/lint.sh)
+
+# The README's main job (deploy/run.sh) on a reduced episode count, over loopback DDS.
+add_test(NAME deploy.main_job
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/main_job_test.sh $<TARGET_FILE:cimarl>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(deploy.main_job PROPERTIES TIMEOUT 300
+                     ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")

@@ -72,6 +72,32 @@ TEST_F(TrainEvalCli, TrainThenEvalJsonThenResume) {
   EXPECT_EQ(lines, 4);
 }
 
+// `eval --untrained` evaluates the run's initial policy: the same numbers as a run of the same
+// seed that never updated (warm-up longer than the run), and not those of the trained one.
+TEST_F(TrainEvalCli, UntrainedEvalIsTheRunsInitialPolicy) {
+  const std::string cfg = std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_sparse_spread.pbtxt";
+  const std::string trained = dir_ + "/trained", idle = dir_ + "/idle";
+  auto r = run_cimarl("train " + cfg + " --episodes 40 --seed 5 --out " + trained + kQuick);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_cimarl("train " + cfg + " --episodes 20 --seed 5 --out " + idle + kQuick +
+                 " --set train.warmup_transitions=100000");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(" 0 updates"), std::string::npos) << r.output;
+  const auto eval_json = [](const std::string& args) {
+    const auto res = run_cimarl("eval " + args + " --episodes 40 --json");
+    EXPECT_EQ(res.exit_code, 0) << res.output;
+    return nlohmann::json::parse(last_line(res.output));
+  };
+  const auto untrained = eval_json(trained + " --untrained");
+  const auto never_updated = eval_json(idle);
+  const auto after_training = eval_json(trained);
+  EXPECT_EQ(untrained["distance_mean"], never_updated["distance_mean"]);
+  EXPECT_EQ(untrained["return_mean"], never_updated["return_mean"]);
+  EXPECT_NE(untrained["distance_mean"], after_training["distance_mean"]);
+  r = run_cimarl("eval " + trained + " --untrained --episodes 5");
+  EXPECT_NE(r.output.find("untrained policy of"), std::string::npos) << r.output;
+}
+
 TEST_F(TrainEvalCli, BadConfigsAreRefusedNamingFileFieldAndValue) {
   struct Case {
     std::string text, expect;

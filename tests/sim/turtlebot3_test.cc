@@ -369,6 +369,46 @@ TEST(Episode, EndsAtTheTimeLimitWithoutTerminal) {
   EXPECT_FLOAT_EQ(obs[kBeams + 4], 1.5f);
 }
 
+// The observation carries what the task needs: a controller that reads only the goal's
+// heading error (observation entries kBeams + 1, kBeams + 2) and steers towards it, with no
+// collision avoidance, reaches most goals. Catches a sign or frame error in the observation
+// that would leave a learner nothing to learn from.
+TEST(Episode, SteeringOnTheObservedHeadingErrorReachesMostGoals) {
+  constexpr int kEnvs = 8;
+  NavEnv env(options(kEnvs, 11));
+  env.reset_all();
+  std::vector<float> actions(static_cast<size_t>(kRobots * kEnvs * kActionDim));
+  double reached = 0, collided = 0;
+  int episodes = 0;
+  while (episodes < 4 * kEnvs) {
+    const float* obs = env.observations();
+    std::fill(actions.begin(), actions.end(), 0.0f);
+    for (int i = 0; i < kRobots * kEnvs; ++i) {
+      const float* o = obs + static_cast<size_t>(i) * kObsDim;
+      const double error = std::atan2(o[kBeams + 1], o[kBeams + 2]);
+      const int choice = error > 0.3     ? 4
+                         : error > 0.08  ? 3
+                         : error < -0.3  ? 0
+                         : error < -0.08 ? 1
+                                         : 2;
+      actions[static_cast<size_t>(i) * kActionDim + choice] = 1.0f;
+    }
+    env.step(actions.data());
+    for (int e = 0; e < kEnvs; ++e) {
+      if (!env.episode_done()[e]) continue;
+      reached += env.metrics()[e * 3 + 0];
+      collided += env.metrics()[e * 3 + 1];
+      ++episodes;
+    }
+    env.reset_done();
+  }
+  const double success = reached / episodes, collision = collided / episodes;
+  std::printf("heading controller over %d episodes: success_rate %.3f, collision_rate %.3f\n",
+              episodes, success, collision);
+  EXPECT_GT(success, 0.6);
+  EXPECT_NEAR(success + collision, 1.0, 1e-9);  // nobody times out when steering at its goal
+}
+
 TEST(Goals, DrawnInsideTheRangeAndSeparated) {
   NavEnv env(options(4, 3));
   const NavParams& p = env.params();
