@@ -1,0 +1,16 @@
+# sparse_domain ablations: training return, mean ± 1 std over seeds (written by cimarl experiment; run in this directory)
+set title 'sparse_domain ablations: training return, mean ± 1 std over seeds' noenhanced
+set xlabel 'training episodes'
+set ylabel 'episode return (mean of the last logged episodes)'
+set key bottom right noenhanced
+set grid
+set format x '%.0s%c'
+set terminal pngcairo size 960,600 font 'Sans,11'
+set output 'sparse_domain_return_ablation.png'
+plot 'sparse_domain_return_ablation.dat' index 0 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#1f77b4' fs transparent solid 0.2 noborder notitle, \
+     '' index 0 using 1:2 with lines lc rgb '#1f77b4' lw 2 title 'CIMADDPG'
+set output
+set terminal svg size 960,600 dynamic font 'Sans,11'
+set output 'sparse_domain_return_ablation.svg'
+replot
+set output
