@@ -25,3 +25,11 @@ cimarl_library(cimarl_render render/episode_trace.cc render/draw.cc)
 target_link_libraries(cimarl_render PUBLIC cimarl_learner cimarl_sim PRIVATE PkgConfig::CAIRO)
 target_sources(cimarl PRIVATE render_commands.cc)
 target_link_libraries(cimarl PRIVATE cimarl_render)
+# `cimarl report`: one HTML page of a run directory (data loading, charts, the page, and an
+# evaluation with render's drawings).
+cimarl_library(cimarl_report report/run_data.cc report/charts.cc report/svg_chart.cc
+               report/html_page.cc report/run_evaluation.cc)
+target_link_libraries(cimarl_report PUBLIC cimarl_render cimarl_trainer cimarl_tensorboard
+                      cimarl_common PRIVATE nlohmann_json::nlohmann_json)
+target_sources(cimarl PRIVATE report_commands.cc)
+target_link_libraries(cimarl PRIVATE cimarl_report)

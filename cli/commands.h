@@ -22,6 +22,8 @@ void register_experiment_commands(CLI::App& app, CommandContext& ctx);
 void register_tb_commands(CLI::App& app, CommandContext& ctx);
 // render: test episodes of a checkpoint drawn as SVG and PNG (cli/render/).
 void register_render_commands(CLI::App& app, CommandContext& ctx);
+// report: one self-contained HTML page of a run directory (cli/report/).
+void register_report_commands(CLI::App& app, CommandContext& ctx);
 
 }  // namespace cimarl::cli
 

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   cimarl::cli::register_experiment_commands(app, ctx);
   cimarl::cli::register_tb_commands(app, ctx);
   cimarl::cli::register_render_commands(app, ctx);
+  cimarl::cli::register_report_commands(app, ctx);
 
   app.parse_complete_callback([&] { cimarl::init_logging(log_level); });
   try {

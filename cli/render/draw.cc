@@ -334,6 +334,27 @@ void write_svg(const EpisodeTrace& trace, const std::string& path, const DrawOpt
   check(cairo_surface_status(surface.get()), path);
 }
 
+static cairo_status_t append_to_string(void* closure, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
+std::string svg_text(const EpisodeTrace& trace, const DrawOptions& options) {
+  check_width(options);
+  const double w = options.width, h = options.width + kTitleHeight;
+  std::string text;
+  Surface surface(cairo_svg_surface_create_for_stream(append_to_string, &text, w, h));
+  check(cairo_surface_status(surface.get()), "SVG text");
+  {
+    Context cr(cairo_create(surface.get()));
+    draw(cr.get(), trace, w, h);
+    check(cairo_status(cr.get()), "SVG text");
+  }
+  cairo_surface_finish(surface.get());
+  check(cairo_surface_status(surface.get()), "SVG text");
+  return text;
+}
+
 void write_png(const EpisodeTrace& trace, const std::string& path, const DrawOptions& options) {
   check_width(options);
   const int w = options.width, h = options.width + static_cast<int>(kTitleHeight);

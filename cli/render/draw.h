@@ -17,5 +17,7 @@ struct DrawOptions {
 // Write `trace` to `path`; throw std::runtime_error "<path>: <cairo's status>" on failure.
 void write_svg(const EpisodeTrace& trace, const std::string& path, const DrawOptions& options = {});
 void write_png(const EpisodeTrace& trace, const std::string& path, const DrawOptions& options = {});
+// The SVG document write_svg writes, as text (for pages that inline it).
+std::string svg_text(const EpisodeTrace& trace, const DrawOptions& options = {});
 
 }  // namespace cimarl::render
