@@ -18,6 +18,7 @@ packages=(
   libdart-dev libdart-collision-bullet-dev # TurtleBot3 world (DART 6.12, Bullet contacts and rays)
   libcairo2-dev                            # cimarl render (SVG and PNG episodes)
   gnuplot-nox                              # learning-curve pictures (bench/experiment)
+  chromium                                 # cimarl report's page in a browser (bench/report_chromium.sh)
   clang-format clang-tidy                  # lint
 )
 

@@ -334,7 +334,8 @@ void write_svg(const EpisodeTrace& trace, const std::string& path, const DrawOpt
   check(cairo_surface_status(surface.get()), path);
 }
 
-static cairo_status_t append_to_string(void* closure, const unsigned char* data, unsigned int length) {
+static cairo_status_t append_to_string(void* closure, const unsigned char* data,
+                                       unsigned int length) {
   static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
   return CAIRO_STATUS_SUCCESS;
 }

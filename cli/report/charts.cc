@@ -100,8 +100,9 @@ std::vector<ChartGroup> group_charts(const TagLines& tags) {
                             [&](const ChartGroup& x) { return x.name == name; });
       if (g == groups.end()) g = groups.insert(groups.end(), ChartGroup{name, {}});
       g->charts.push_back({key, kEnvSteps, {}});
-      it = chart_of.emplace(key, std::make_pair(static_cast<size_t>(g - groups.begin()),
-                                                g->charts.size() - 1))
+      it = chart_of
+               .emplace(key, std::make_pair(static_cast<size_t>(g - groups.begin()),
+                                            g->charts.size() - 1))
                .first;
     }
     Chart& chart = groups[it->second.first].charts[it->second.second];
@@ -174,7 +175,8 @@ std::vector<Chart> status_charts(const StatusLog& log) {
   std::vector<Chart> charts;
   for (const char* counter : {"env_steps", "updates"}) {
     if (log.field_of(counter) < 0) continue;
-    charts.push_back({std::string(counter) + " per s", "time (s)",
+    charts.push_back({std::string(counter) + " per s",
+                      "time (s)",
                       {{"status.jsonl", t, derived_rate(log, counter)}}});
   }
   std::map<std::string, size_t> index;

@@ -63,8 +63,8 @@ std::string summary(const RunData& run) {
   s += row({"config.pbtxt", run.config_path.empty() ? "absent" : "present"}, 9);
   if (run.metrics) {
     const MetricsTable& t = *run.metrics;
-    std::string holds = std::to_string(t.rows.size()) + " rows, " +
-                        std::to_string(t.columns.size()) + " columns";
+    std::string holds =
+        std::to_string(t.rows.size()) + " rows, " + std::to_string(t.columns.size()) + " columns";
     if (!t.rows.empty()) {
       holds += "; last at episode " + format_number(t.rows.back()[0]);
       const int steps = t.column_of("env_steps");
@@ -75,20 +75,17 @@ std::string summary(const RunData& run) {
     s += row({"metrics.csv", "absent"}, 9);
   }
   for (const RoleScalars& r : run.tensorboard) {
-    s += row({"tb/" + r.role + "/",
-              std::to_string(r.files.size()) + " event files, " +
-                  std::to_string(r.series.size()) + " tags"},
+    s += row({"tb/" + r.role + "/", std::to_string(r.files.size()) + " event files, " +
+                                        std::to_string(r.series.size()) + " tags"},
              9);
   }
   if (run.tensorboard.empty()) s += row({"tb/", "absent"}, 9);
-  s += row({"status.jsonl",
-            run.status ? std::to_string(run.status->rows.size()) + " lines"
-                       : "absent (written by cimarl launch)"},
+  s += row({"status.jsonl", run.status ? std::to_string(run.status->rows.size()) + " lines"
+                                       : "absent (written by cimarl launch)"},
            9);
-  s += row({"checkpoints/", run.checkpoints.empty()
-                                ? "none"
-                                : std::to_string(run.checkpoints.size()) + ", latest " +
-                                      run.checkpoints.back()},
+  s += row({"checkpoints/", run.checkpoints.empty() ? "none"
+                                                    : std::to_string(run.checkpoints.size()) +
+                                                          ", latest " + run.checkpoints.back()},
            9);
   for (const EvalFile& e : run.evals) s += row({e.path, "evaluation JSON"}, 9);
   return s + "</table>\n";
@@ -98,8 +95,9 @@ std::string final_numbers(const RunData& run) {
   std::string s = "<h2 id=\"final\">Final numbers</h2>\n";
   if (!run.metrics || run.metrics->rows.empty()) return s + note("metrics.csv has no rows.");
   const MetricsTable& t = *run.metrics;
-  s += note("The last row of metrics.csv, as written (means over the episodes of its logging "
-            "period; the algorithm's metrics at that time).");
+  s += note(
+      "The last row of metrics.csv, as written (means over the episodes of its logging "
+      "period; the algorithm's metrics at that time).");
   s += "<table>\n" + header({"column", "value"});
   for (size_t c = 0; c < t.columns.size(); ++c) s += row({t.columns[c], t.last_row_text[c]});
   return s + "</table>\n";
@@ -173,8 +171,9 @@ std::string curves(const RunData& run) {
   std::string s = "<h2 id=\"curves\">Learning curves</h2>\n";
   const std::vector<ChartGroup> groups = learning_curves(run);
   if (groups.empty()) return s + note("No scalars: no metrics.csv rows and no tb/ event files.");
-  s += note("x: env steps (a worker's line: that worker's steps). Sources: metrics.csv and "
-            "tb/<role>/ event files; a TensorBoard line equal to the CSV's is not repeated.");
+  s += note(
+      "x: env steps (a worker's line: that worker's steps). Sources: metrics.csv and "
+      "tb/<role>/ event files; a TensorBoard line equal to the CSV's is not repeated.");
   for (const ChartGroup& g : groups) {
     s += "<h3>" + esc(g.name) + "/</h3>\n" + chart_grid(g.charts);
   }
@@ -209,8 +208,9 @@ std::string stats_row(const std::string& name, const Stats& st) {
 std::string system_counters(const RunData& run) {
   std::string s = "<h2 id=\"system\">System counters</h2>\n";
   if (!run.status) {
-    return s + note("No status.jsonl: it is written by `cimarl launch` (one line a second). For "
-                    "a `cimarl train` run the system/ curves above come from tb/train/.");
+    return s + note(
+                   "No status.jsonl: it is written by `cimarl launch` (one line a second). For "
+                   "a `cimarl train` run the system/ curves above come from tb/train/.");
   }
   const StatusLog& log = *run.status;
   if (log.rows.empty()) return s + note(log.path + " has no lines.");
@@ -220,7 +220,8 @@ std::string system_counters(const RunData& run) {
   s += "<table id=\"status\">\n" + header({"field", "last", "min", "mean", "max"});
   for (const char* counter : {"env_steps", "updates"}) {
     if (log.field_of(counter) >= 0) {
-      s += stats_row(std::string(counter) + " per s (derived)", stats_of(derived_rate(log, counter)));
+      s += stats_row(std::string(counter) + " per s (derived)",
+                     stats_of(derived_rate(log, counter)));
     }
   }
   for (size_t f = 0; f < log.fields.size(); ++f) {
@@ -267,8 +268,8 @@ std::string report_html(const RunData& run, const PageOptions& options) {
                   esc(title) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
   s += "<h1>" + esc(title) + "</h1>\n";
   if (!scenario.empty() || !algorithm.empty()) {
-    s += "<p>" + esc(algorithm) + " on " + esc(scenario) + (seed.empty() ? "" : ", seed " + esc(seed)) +
-         "</p>\n";
+    s += "<p>" + esc(algorithm) + " on " + esc(scenario) +
+         (seed.empty() ? "" : ", seed " + esc(seed)) + "</p>\n";
   }
   s += "<nav><a href=\"#summary\">summary</a><a href=\"#final\">final numbers</a><a "
        "href=\"#eval\">evaluation</a><a href=\"#curves\">learning curves</a><a "

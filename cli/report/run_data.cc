@@ -239,7 +239,8 @@ EvalFile read_eval_json(const std::string& path) {
   const std::string text = read_file(path);
   const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded() || !j.is_object()) {
-    throw std::runtime_error(path + ": not one JSON object (the last line of `cimarl eval --json`)");
+    throw std::runtime_error(path +
+                             ": not one JSON object (the last line of `cimarl eval --json`)");
   }
   EvalFile e;
   e.path = path;
@@ -268,7 +269,8 @@ RunData load_run(const std::string& dir_in) {
   std::string dir = dir_in;
   while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
   if (!fs::is_directory(dir)) {
-    throw std::invalid_argument(dir + ": " + (fs::exists(dir) ? "not a directory" : "no such directory"));
+    throw std::invalid_argument(dir + ": " +
+                                (fs::exists(dir) ? "not a directory" : "no such directory"));
   }
   const bool any = is_file(dir + "/config.pbtxt") || is_file(dir + "/metrics.csv") ||
                    is_file(dir + "/status.jsonl") || fs::is_directory(dir + "/tb") ||
@@ -284,7 +286,8 @@ RunData load_run(const std::string& dir_in) {
     run.config_path = dir + "/config.pbtxt";
     run.config_text = read_file(run.config_path);
   }
-  if (is_file(dir + "/metrics.csv")) run.metrics = read_metrics_csv(dir + "/metrics.csv", &run.notes);
+  if (is_file(dir + "/metrics.csv"))
+    run.metrics = read_metrics_csv(dir + "/metrics.csv", &run.notes);
   if (fs::is_directory(dir + "/tb")) run.tensorboard = read_tensorboard(dir + "/tb", &run.notes);
   if (is_file(dir + "/status.jsonl")) {
     run.status = read_status_jsonl(dir + "/status.jsonl", &run.notes);

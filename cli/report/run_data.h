@@ -19,8 +19,8 @@ namespace cimarl::report {
 struct MetricsTable {
   std::string path;
   std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;   // [row][column]
-  std::vector<std::string> last_row_text;  // empty without rows
+  std::vector<std::vector<double>> rows;         // [row][column]
+  std::vector<std::string> last_row_text;        // empty without rows
   int column_of(const std::string& name) const;  // -1 when absent
 };
 
@@ -40,8 +40,8 @@ struct RoleScalars {
 // out. NaN where a line lacks a field.
 struct StatusLog {
   std::string path;
-  std::vector<std::string> fields;          // in the order first seen
-  std::vector<std::vector<double>> rows;    // [line][field]
+  std::vector<std::string> fields;              // in the order first seen
+  std::vector<std::vector<double>> rows;        // [line][field]
   int field_of(const std::string& name) const;  // -1 when absent
 };
 

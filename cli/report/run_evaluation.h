@@ -12,10 +12,10 @@
 namespace cimarl::report {
 
 struct EvaluationOptions {
-  int episodes = 100;        // test episodes; 0: no evaluation
-  int render_episodes = 2;   // episodes drawn; 0: none
-  uint64_t seed = 12345;     // `cimarl eval`'s default: the same episodes
-  int render_width = 800;    // points (as cimarl render; the page shows them smaller)
+  int episodes = 100;       // test episodes; 0: no evaluation
+  int render_episodes = 2;  // episodes drawn; 0: none
+  uint64_t seed = 12345;    // `cimarl eval`'s default: the same episodes
+  int render_width = 800;   // points (as cimarl render; the page shows them smaller)
 };
 
 struct RunEvaluation {

@@ -108,9 +108,10 @@ void legend(const Chart& chart, double top, double width, std::string* svg) {
   for (size_t i = 0; i < chart.lines.size(); ++i) {
     const double x = 8 + static_cast<double>(i % 2) * column;
     const double y = top + static_cast<double>(i / 2) * kLegendRow;
-    *svg += "<rect x=\"" + num(x) + "\" y=\"" + num(y + 3) + "\" width=\"12\" height=\"4\" fill=\"" +
-            kColours[i % 8] + "\"/><text x=\"" + num(x + 16) + "\" y=\"" + num(y + 9) +
-            "\" font-size=\"10\" fill=\"#222\">" + xml_escape(chart.lines[i].label) + "</text>";
+    *svg += "<rect x=\"" + num(x) + "\" y=\"" + num(y + 3) +
+            "\" width=\"12\" height=\"4\" fill=\"" + kColours[i % 8] + "\"/><text x=\"" +
+            num(x + 16) + "\" y=\"" + num(y + 9) + "\" font-size=\"10\" fill=\"#222\">" +
+            xml_escape(chart.lines[i].label) + "</text>";
   }
 }
 
@@ -152,8 +153,8 @@ std::string tick_label(double value, double step) {
     const double s = step / u.scale, v = value / u.scale;
     const int decimals = s >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(s) - 1e-9));
     char buf[48];
-    std::snprintf(buf, sizeof(buf), "%.*f%s", std::min(decimals, 9), std::abs(v) < 1e-12 * s ? 0.0 : v,
-                  u.suffix);
+    std::snprintf(buf, sizeof(buf), "%.*f%s", std::min(decimals, 9),
+                  std::abs(v) < 1e-12 * s ? 0.0 : v, u.suffix);
     std::string out = buf;
     if (out.rfind("-0", 0) == 0 && std::strtod(buf, nullptr) == 0) out.erase(0, 1);
     return out;
@@ -183,11 +184,10 @@ std::string chart_svg(const Chart& chart, const ChartStyle& style) {
                 yt.values.back()};
   const size_t legend_rows = chart.lines.size() > 1 ? (chart.lines.size() + 1) / 2 : 0;
   const double height = style.height + static_cast<double>(legend_rows) * kLegendRow;
-  std::string s = "<svg class=\"chart\" width=\"" +
-                  std::to_string(style.width) + "\" height=\"" + num(height) + "\" viewBox=\"0 0 " +
-                  std::to_string(style.width) + " " + num(height) +
-                  "\" font-family=\"sans-serif\" role=\"img\"><title>" + xml_escape(chart.title) +
-                  "</title>";
+  std::string s = "<svg class=\"chart\" width=\"" + std::to_string(style.width) + "\" height=\"" +
+                  num(height) + "\" viewBox=\"0 0 " + std::to_string(style.width) + " " +
+                  num(height) + "\" font-family=\"sans-serif\" role=\"img\"><title>" +
+                  xml_escape(chart.title) + "</title>";
   s += "<text x=\"8\" y=\"15\" font-size=\"12\" font-weight=\"bold\" fill=\"#111\">" +
        xml_escape(chart.title) + "</text>";
   axes(f, xt, yt, chart.x_label, &s);
