@@ -54,7 +54,9 @@ std::vector<std::string> split(const std::string& line) {
   return cells;
 }
 
-std::string numeric_cell(const std::string& value) { return "<td class=\"num\">" + value + "</td>"; }
+std::string numeric_cell(const std::string& value) {
+  return "<td class=\"num\">" + value + "</td>";
+}
 
 // The text of `"key": value` in a line of `cimarl eval --json`.
 std::string json_number(const std::string& json, const std::string& key) {
@@ -112,8 +114,8 @@ TEST_F(Report, PageOfATrainedRunHoldsItsNumbersAndIsSelfContained) {
   EXPECT_NE(html.find("eval/coverage"), std::string::npos);
   EXPECT_NE(html.find("<div class=\"episodes\">\n<svg"), std::string::npos);
   EXPECT_NE(html.find("scenario: &quot;simple_spread&quot;"), std::string::npos);
-  EXPECT_FALSE(std::regex_search(html, std::regex(R"((src|href)\s*=\s*["']?\s*(https?:)?//)",
-                                                  std::regex::icase)));
+  EXPECT_FALSE(std::regex_search(
+      html, std::regex(R"((src|href)\s*=\s*["']?\s*(https?:)?//)", std::regex::icase)));
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
   EXPECT_EQ(html.find("<img"), std::string::npos);
@@ -122,11 +124,11 @@ TEST_F(Report, PageOfATrainedRunHoldsItsNumbersAndIsSelfContained) {
   EXPECT_NE(html.find("</html>"), std::string::npos);
 
   // --out elsewhere, no evaluation.
-  r = run_cimarl("report " + run + " --out " + dir_ + "/page.html --eval-episodes 0 "
+  r = run_cimarl("report " + run + " --out " + dir_ +
+                 "/page.html --eval-episodes 0 "
                  "--render-episodes 0");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(read_file(dir_ + "/page.html").find("No evaluation by this report"),
-            std::string::npos);
+  EXPECT_NE(read_file(dir_ + "/page.html").find("No evaluation by this report"), std::string::npos);
 }
 
 TEST_F(Report, StatusCountersOfALaunchRunAreTabledAndCharted) {
@@ -226,8 +228,15 @@ TEST(ReportCharts, RepeatedRowsKeepTheirLaterValues) {
 TEST(ReportCharts, CsvColumnsGroupByTagAndAgentsShareACharts) {
   report::RunData run;
   report::MetricsTable t;
-  t.columns = {"episode", "env_steps", "updates", "return", "agent0/q", "agent1/q",
-               "intrinsic/global_raw", "eval/episode", "eval/coverage"};
+  t.columns = {"episode",
+               "env_steps",
+               "updates",
+               "return",
+               "agent0/q",
+               "agent1/q",
+               "intrinsic/global_raw",
+               "eval/episode",
+               "eval/coverage"};
   t.rows = {{10, 250, 0, -5, 1, 2, 0.5, 0, 0},
             {20, 500, 3, -4, 1.5, 2.5, 0.4, 20, 0.3},
             {30, 750, 6, -3, 2, 3, 0.3, 20, 0.3}};
