@@ -138,6 +138,20 @@ std::string status_chart_of(const std::string& field) {
   return field;
 }
 
+// Rank of a status field in status_field_order (lower first): the first prefix it has.
+int status_rank(const std::string& field) {
+  static const char* const prefixes[] = {
+      "env_steps",    "episodes",        "updates",         "policy_version",  "policy_lag",
+      "learner_wait", "replay_size",     "samples",         "transition",      "episode_",
+      "dropped",      "worker_restarts", "replay_restarts", "learner_restarts"};
+  int rank = 0;
+  for (const char* p : prefixes) {
+    if (field.rfind(p, 0) == 0) return rank;
+    ++rank;
+  }
+  return rank;
+}
+
 }  // namespace
 
 std::string csv_column_tag(const std::string& column) {
@@ -168,6 +182,17 @@ std::vector<double> derived_rate(const StatusLog& log, const std::string& counte
   return rate;
 }
 
+std::vector<size_t> status_field_order(const StatusLog& log) {
+  std::vector<size_t> order;
+  for (size_t f = 0; f < log.fields.size(); ++f) {
+    if (log.fields[f] != "time_s") order.push_back(f);
+  }
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return status_rank(log.fields[a]) < status_rank(log.fields[b]);
+  });
+  return order;
+}
+
 std::vector<Chart> status_charts(const StatusLog& log) {
   const int time = log.field_of("time_s");
   if (time < 0 || log.rows.empty()) return {};
@@ -180,8 +205,7 @@ std::vector<Chart> status_charts(const StatusLog& log) {
                       {{"status.jsonl", t, derived_rate(log, counter)}}});
   }
   std::map<std::string, size_t> index;
-  for (size_t f = 0; f < log.fields.size(); ++f) {
-    if (static_cast<int>(f) == time) continue;
+  for (size_t f : status_field_order(log)) {
     const std::string name = status_chart_of(log.fields[f]);
     auto [it, added] = index.try_emplace(name, charts.size());
     if (added) charts.push_back({name, "time (s)", {}});

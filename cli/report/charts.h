@@ -50,6 +50,11 @@ std::vector<ChartGroup> learning_curves(const RunData& run);
 // time; NaN across a new launch or a missing value.
 std::vector<double> derived_rate(const StatusLog& log, const std::string& counter);
 
+// The indices of the status fields in reading order: throughput (env_steps, episodes,
+// updates, policy_version), policy lag, the learner's wait, replay, transitions, the
+// episodes' numbers, drops, restarts, then the others as read; time_s left out.
+std::vector<size_t> status_field_order(const StatusLog& log);
+
 std::vector<Chart> status_charts(const StatusLog& log);
 
 }  // namespace cimarl::report

@@ -224,7 +224,9 @@ std::string system_counters(const RunData& run) {
                      stats_of(derived_rate(log, counter)));
     }
   }
-  for (size_t f = 0; f < log.fields.size(); ++f) {
+  std::vector<size_t> fields = status_field_order(log);
+  if (log.field_of("time_s") >= 0) fields.insert(fields.begin(), log.field_of("time_s"));
+  for (size_t f : fields) {
     std::vector<double> v;
     for (const auto& r : log.rows) v.push_back(r[f]);
     s += stats_row(log.fields[f], stats_of(v));

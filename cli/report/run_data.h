@@ -36,8 +36,8 @@ struct RoleScalars {
   std::vector<ScalarSeries> series;  // in the order tags first appear
 };
 
-// status.jsonl, numbers flattened: nested objects as "policy_lag.p50"; arrays (pids) left
-// out. NaN where a line lacks a field.
+// status.jsonl, numbers flattened: nested objects as "policy_lag.p50"; arrays and the
+// process ids (pids) left out. NaN where a line lacks a field.
 struct StatusLog {
   std::string path;
   std::vector<std::string> fields;              // in the order first seen

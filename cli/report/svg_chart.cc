@@ -151,6 +151,7 @@ std::string tick_label(double value, double step) {
     const double from = u.scale == 1e3 ? 1e4 : u.scale;  // 1000..9999 stay plain
     if (mag < from && u.scale > 1) continue;
     const double s = step / u.scale, v = value / u.scale;
+    if (std::abs(v) < 1e-12 * s && u.scale > 1) return "0";
     const int decimals = s >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(s) - 1e-9));
     char buf[48];
     std::snprintf(buf, sizeof(buf), "%.*f%s", std::min(decimals, 9),

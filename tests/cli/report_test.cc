@@ -135,7 +135,7 @@ TEST_F(Report, StatusCountersOfALaunchRunAreTabledAndCharted) {
   write("run/config.pbtxt", "scenario: \"simple_spread\"\nalgorithm: \"maddpg\"\n");
   const std::string line1 =
       R"({"time_s":1.0,"env_steps":1000,"updates":10,"policy_lag":{"p50":1,"p90":3,"max":5},)"
-      R"("dropped":{"bad_size":0},"worker_restarts":0,"pids":{"workers":[12]}})";
+      R"("dropped":{"bad_size":0},"worker_restarts":0,"pids":{"learner":11,"workers":[12]}})";
   const std::string line2 =
       R"({"time_s":2.0,"env_steps":3000,"updates":40,"policy_lag":{"p50":2,"p90":4,"max":7},)"
       R"("dropped":{"bad_size":2},"worker_restarts":1,"pids":{"workers":[13]}})";
@@ -216,6 +216,7 @@ TEST(ReportCharts, TicksAreRoundNumbersCoveringTheRange) {
   EXPECT_EQ(report::tick_label(4000, 1000), "4000");
   EXPECT_EQ(report::tick_label(0.05, 0.01), "0.05");
   EXPECT_EQ(report::tick_label(-2, 1), "-2");
+  EXPECT_EQ(report::tick_label(0, 10000), "0");
   EXPECT_EQ(report::tick_label(-1e-17, 0.1), "0.0");
 }
 
