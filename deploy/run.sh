@@ -5,7 +5,8 @@
 # about 3-4 minutes on 2 cores), then
 #   1. the evaluation protocol on the final policy (exploration off, 1000 test episodes),
 #   2. the same test episodes with the run's untrained policy (`cimarl eval --untrained`),
-#   3. the two side by side, and the run's report page (`cimarl report`).
+#   3. the two side by side (also kept as RUN_DIR/eval.json and eval_untrained.json), and the
+#      run's report page (`cimarl report`).
 #
 # Usage: bash deploy/run.sh [cimarl launch options]
 #   e.g. --workers 2, --episodes 5000, --eval-episodes 200, --set train.batch_size=256
@@ -43,6 +44,9 @@ trap 'rm -f "$log"' EXIT
 trained=$(tail -n 1 "$log")
 untrained=$("$bin" eval "$run_dir" --untrained --episodes "$eval_episodes" \
   --seed "$eval_seed" --json | tail -n 1)
+# Kept with the run: the report page shows eval.json.
+printf '%s\n' "$trained" >"$run_dir/eval.json"
+printf '%s\n' "$untrained" >"$run_dir/eval_untrained.json"
 
 # "<metric>_mean": <number> pairs of the eval JSON (one object on one line).
 value_of() {  # json key
