@@ -1,4 +1,5 @@
-add_executable(cimarl main.cc sim_commands.cc bench_commands.cc train_commands.cc dds_commands.cc bench_update.cc)
+add_executable(cimarl main.cc flag_checks.cc sim_commands.cc bench_commands.cc train_commands.cc dds_commands.cc
+               bench_update.cc)
 # Distributed roles and the launcher (owner: system, issue 4).
 target_sources(cimarl PRIVATE launch.cc)
 target_link_libraries(cimarl PRIVATE cimarl_replay_service cimarl_learner_service cimarl_rollout_service)

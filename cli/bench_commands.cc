@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "common/config.h"
 #include "common/machine.h"
 #include "common/random.h"
@@ -108,9 +109,15 @@ void register_bench_commands(CLI::App& app, CommandContext& ctx) {
   auto args = std::make_shared<BenchEnvArgs>();
   CLI::App* env = bench->add_subcommand("env", "Environment steps per second of a scenario");
   env->add_option("--scenario", args->scenario, "scenario name")->capture_default_str();
-  env->add_option("--envs", args->envs, "environments stepped together")->capture_default_str();
-  env->add_option("--threads", args->threads, "threads stepping the batch")->capture_default_str();
-  env->add_option("--seconds", args->seconds, "measured duration")->capture_default_str();
+  env->add_option("--envs", args->envs, "environments stepped together")
+      ->capture_default_str()
+      ->check(at_least(1));
+  env->add_option("--threads", args->threads, "threads stepping the batch")
+      ->capture_default_str()
+      ->check(at_least(1));
+  env->add_option("--seconds", args->seconds, "measured duration")
+      ->capture_default_str()
+      ->check(above(0));
   env->add_flag("--json", args->json, "print one JSON object as the last line");
   env->add_option("--set", args->sets,
                   "Override a config field feeding the env options, e.g. env.fidelity=dynamic "

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "common/config.h"
 #include "common/machine.h"
 #include "learner/algorithm.h"
@@ -201,10 +202,15 @@ void register_bench_update_command(CLI::App& bench, CommandContext& ctx) {
       ->capture_default_str();
   update->add_option("--scenario", ua->scenario, "Scenario (sets agents and shapes)")
       ->capture_default_str();
-  update->add_option("--batch", ua->batch, "Batch size per agent")->capture_default_str();
-  update->add_option("--rounds", ua->rounds, "Timed rounds")->capture_default_str();
+  update->add_option("--batch", ua->batch, "Batch size per agent")
+      ->capture_default_str()
+      ->check(at_least(1));
+  update->add_option("--rounds", ua->rounds, "Timed rounds")
+      ->capture_default_str()
+      ->check(at_least(1));
   update->add_option("--threads", ua->threads, "Learner threads (agents in parallel)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
   update->add_flag("--json", ua->json, "Last line: one JSON object with ms_per_round and gflops");
   update->callback([ua, &ctx] {
     run_update(*ua, command_line("update", ua->algorithm, ua->scenario,
@@ -220,8 +226,12 @@ void register_bench_update_command(CLI::App& bench, CommandContext& ctx) {
   train->add_option("--algorithm", ta->algorithm, "ddpg, maddpg or cimaddpg")
       ->capture_default_str();
   train->add_option("--scenario", ta->scenario, "Scenario")->capture_default_str();
-  train->add_option("--episodes", ta->episodes, "Timed episodes")->capture_default_str();
-  train->add_option("--threads", ta->threads, "Learner threads")->capture_default_str();
+  train->add_option("--episodes", ta->episodes, "Timed episodes")
+      ->capture_default_str()
+      ->check(at_least(1));
+  train->add_option("--threads", ta->threads, "Learner threads")
+      ->capture_default_str()
+      ->check(at_least(1));
   train->add_flag("--json", ta->json, "Last line: one JSON object with episodes_per_s");
   train->callback([ta, &ctx] {
     run_train_bench(*ta,

@@ -1,6 +1,8 @@
 // Distributed-system subcommands: the roles `worker`, `replay` and `learner` (each one
 // process), `launch` (cli/launch.cc) and `dds-config`, the Cyclone configuration for
 // running roles on several hosts.
+#include <unistd.h>
+
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -13,6 +15,7 @@
 
 #include "actor/rollout_service.h"
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "cli/launch.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
@@ -49,7 +52,22 @@ void run_dds_config(const DdsConfigArgs& args) {
   config.interface_name = args.interface_name;
   config.peers = split_peers(args.peers);
   config.max_participants = args.max_participants;
-  const std::string xml = dds::multihost_config_xml(config);  // validates, throws naming field
+  config.validate();  // throws naming the field, before this host is looked at
+  char hostname[256] = {};
+  if (gethostname(hostname, sizeof(hostname) - 1) != 0) hostname[0] = '\0';
+  const dds::CompletedPeers completed = dds::complete_peers(
+      config.peers, dds::interface_addresses(args.interface_name), hostname, args.interface_name);
+  config.peers = completed.peers;
+  if (!completed.added.empty()) {
+    std::fprintf(stderr,
+                 "cimarl dds-config: added this host's address %s (interface %s) to the peers, "
+                 "so that roles on this host find each other\n",
+                 completed.added.c_str(), args.interface_name.c_str());
+  }
+  if (!completed.warning.empty()) {
+    std::fprintf(stderr, "cimarl dds-config: warning: %s\n", completed.warning.c_str());
+  }
+  const std::string xml = dds::multihost_config_xml(config);
   if (args.out.empty()) {
     std::fputs(xml.c_str(), stdout);
     return;
@@ -84,18 +102,22 @@ void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
   cmd->add_option("--set", a.sets, "Override a config field: field.path=value (repeatable)");
   cmd->add_option("--dds-config", a.dds_config,
                   "Cyclone XML configuration (default: CYCLONEDDS_URI, else built-in loopback)");
-  cmd->add_option("--domain", a.domain, "DDS domain id 0..232 (default: the config's dds.domain)");
+  cmd->add_option("--domain", a.domain, "DDS domain id 0..232 (default: the config's dds.domain)")
+      ->check(in_range(0, dds::kMaxDomainId));
   cmd->add_option("--run-id", a.run_id,
                   "Run id shared by every role of the run (default: the config's dds.run_id)");
   cmd->add_option("--max-participants", a.max_participants,
                   "MaxAutoParticipantIndex of the built-in loopback configuration")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(in_range(1, dds::kMaxParticipants));
   if (role == Role::kWorker) {
     cmd->add_option("--worker-id", a.worker_id, "This worker's id (the same after a restart)")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(in_range(0, UINT32_MAX));
     cmd->add_option("--incarnation", a.incarnation,
                     "Restart count of this worker (other episodes after a restart)")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(at_least(0));
     cmd->add_option("--out", a.out,
                     "Run directory: TensorBoard events go to tb/worker<id>/ (default: none)");
   } else {
@@ -205,12 +227,14 @@ void register_dds_commands(CLI::App& app, CommandContext& ctx) {
       ->required();
   cmd->add_option("--peers", args->peers,
                   "comma-separated hosts or addresses of every machine in the run, this one "
-                  "included")
+                  "included (if this host is missing, its address on --interface is added; a "
+                  "warning says so when it has none)")
       ->required();
   cmd->add_option("--out", args->out, "file to write atomically (default: print to stdout)");
   cmd->add_option("--max-participants", args->max_participants,
                   "participants (processes) per host and domain, 1..120")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(in_range(1, dds::kMaxParticipants));
   cmd->callback([args] { run_dds_config(*args); });
 }
 

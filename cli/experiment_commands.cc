@@ -8,6 +8,7 @@
 #include "cli/experiment/plan.h"
 #include "cli/experiment/results.h"
 #include "cli/experiment/runner.h"
+#include "cli/flag_checks.h"
 
 namespace cimarl::cli {
 namespace {
@@ -62,7 +63,7 @@ void register_experiment_commands(CLI::App& app, CommandContext& ctx) {
       ->required();
   cmd->add_option("--out", args->out, "Run directory (default: the plan's out)");
   cmd->add_option("--jobs", args->jobs, "Runs at a time (default: the plan's jobs, 2)")
-      ->check(CLI::Range(1, 64));
+      ->check(in_range(1, 64));
   cmd->add_option("--results", args->results,
                   "Markdown results file (default: the plan's results, docs/RESULTS.md)");
   cmd->add_flag("--dry-run", args->dry_run,

@@ -9,12 +9,16 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <deque>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <thread>
@@ -24,8 +28,10 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "cli/flag_checks.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
+#include "common/dds/dds_config.h"
 #include "common/dds/endpoint.h"
 #include "common/dds/participant.h"
 #include "common/files.h"
@@ -37,6 +43,9 @@
 
 namespace cimarl::cli {
 namespace {
+
+// Exit status of a run stopped because a child failed more than --max-restarts times.
+constexpr int kGivenUpExitCode = 3;
 
 std::atomic<bool> g_launch_stop{false};
 void on_launch_signal(int /*sig*/) { g_launch_stop.store(true); }
@@ -55,6 +64,13 @@ struct LaunchArgs {
   double grace_s = 10;
   int max_participants = 32;
   bool no_progress = false;
+  // Supervision: a child that dies is started again after restart_delay_s, doubling with each
+  // failure within restart_window_s up to restart_delay_max_s; more than max_restarts failures
+  // within the window give up on it and stop the run.
+  int max_restarts = 5;
+  double restart_window_s = 60;
+  double restart_delay_s = 0.5;
+  double restart_delay_max_s = 10;
 };
 
 struct Child {
@@ -64,6 +80,9 @@ struct Child {
   pid_t pid = -1;
   int restarts = 0;
   bool running = false;
+  std::deque<double> failures;  // times of the deaths within the restart window
+  double restart_at_s = -1;     // a restart is due then; -1: none pending
+  std::string last_exit;        // how it ended last: "exit code 1", "killed by signal 9"
 };
 
 struct StatusKey {
@@ -97,6 +116,10 @@ class Launcher {
   std::vector<std::string> child_argv(const Child& c) const;
   void spawn(Child& c);
   void reap(bool restart);
+  void schedule_restart(Child& c);
+  void start_due_restarts();
+  std::string log_path(const Child& c) const { return run_dir_ + "/logs/" + c.name + ".log"; }
+  std::string last_log_line(const Child& c) const;
   void take_statuses();
   nlohmann::json combined() const;
   void write_children_file() const;
@@ -117,6 +140,7 @@ class Launcher {
   std::map<StatusKey, StatusCopy> statuses_;
   dds::DropCounter drops_{"launcher"};
   bool stopping_ = false;
+  const Child* given_up_ = nullptr;  // the child that failed too often: the run stops
   double start_s_ = 0;
   double last_progress_s_ = 0;
   uint64_t last_env_steps_ = 0;
@@ -148,7 +172,7 @@ std::vector<std::string> Launcher::child_argv(const Child& c) const {
 
 void Launcher::spawn(Child& c) {
   const std::vector<std::string> argv = child_argv(c);
-  const std::string log_path = run_dir_ + "/logs/" + c.name + ".log";
+  const std::string log_path = this->log_path(c);
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed for " + c.name);
@@ -200,19 +224,64 @@ void Launcher::reap(bool restart) {
     for (Child& c : children_) {
       if (c.pid != pid || !c.running) continue;
       c.running = false;
-      const std::string how = WIFSIGNALED(wstatus)
-                                  ? "killed by signal " + std::to_string(WTERMSIG(wstatus))
-                                  : "exit code " + std::to_string(WEXITSTATUS(wstatus));
+      c.last_exit = WIFSIGNALED(wstatus) ? "killed by signal " + std::to_string(WTERMSIG(wstatus))
+                                         : "exit code " + std::to_string(WEXITSTATUS(wstatus));
       if (restart && !stopping_) {
-        spdlog::warn("launch: {} (pid {}) died ({}); restarting", c.name, pid, how);
-        ++c.restarts;
-        spawn(c);
+        schedule_restart(c);
       } else {
-        spdlog::info("launch: {} (pid {}) ended ({})", c.name, pid, how);
-        write_children_file();
+        spdlog::info("launch: {} (pid {}) ended ({})", c.name, pid, c.last_exit);
       }
+      write_children_file();
     }
   }
+}
+
+void Launcher::schedule_restart(Child& c) {
+  const double now = monotonic_seconds();
+  c.failures.push_back(now);
+  while (now - c.failures.front() > args_.restart_window_s) c.failures.pop_front();
+  const int failures = static_cast<int>(c.failures.size());
+  if (failures > args_.max_restarts) {
+    given_up_ = &c;
+    spdlog::error(
+        "launch: {} (pid {}) died ({}): {} failures within {} s (--max-restarts {}); "
+        "giving up",
+        c.name, c.pid, c.last_exit, failures, args_.restart_window_s, args_.max_restarts);
+    return;
+  }
+  // 0.5 s, 1 s, 2 s, ... for the failures within the window: a child that cannot start does
+  // not spin, one that died once in a long run comes back after the first delay.
+  const double delay =
+      std::min(args_.restart_delay_max_s, args_.restart_delay_s * std::pow(2.0, failures - 1));
+  c.restart_at_s = now + delay;
+  spdlog::warn(
+      "launch: {} (pid {}) died ({}); restarting in {:.1f} s (restart {} of at most {} "
+      "within {} s)",
+      c.name, c.pid, c.last_exit, delay, failures, args_.max_restarts, args_.restart_window_s);
+}
+
+void Launcher::start_due_restarts() {
+  const double now = monotonic_seconds();
+  for (Child& c : children_) {
+    if (c.running || c.restart_at_s < 0 || now < c.restart_at_s) continue;
+    c.restart_at_s = -1;
+    ++c.restarts;
+    spawn(c);
+  }
+}
+
+// The last non-empty line of a child's log (its error message when it failed on start).
+std::string Launcher::last_log_line(const Child& c) const {
+  std::ifstream in(log_path(c), std::ios::binary | std::ios::ate);
+  if (!in) return "(no log)";
+  constexpr std::streamoff kTail = 8192;
+  const std::streamoff size = in.tellg();
+  in.seekg(std::max<std::streamoff>(0, size - kTail));
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+  }
+  return last.empty() ? "(empty log)" : last;
 }
 
 void Launcher::take_statuses() {
@@ -419,6 +488,8 @@ int Launcher::run() {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     take_statuses();
     reap(true);
+    if (given_up_ != nullptr) break;
+    start_due_restarts();
     if (monotonic_seconds() >= next_line) {
       write_line(false);
       next_line += 1.0;
@@ -431,7 +502,8 @@ int Launcher::run() {
   stopping_ = true;
   std::fprintf(stderr, "\n");
   spdlog::info("launch: {}; stopping workers, then learner and replay together",
-               reached ? "episodes reached" : "stop requested");
+               reached ? "episodes reached"
+                       : (given_up_ != nullptr ? given_up_->name + " given up" : "stop requested"));
   std::vector<Child*> workers, learner, replay;
   for (Child& c : children_) {
     (c.role == "worker" ? workers : (c.role == "learner" ? learner : replay)).push_back(&c);
@@ -458,6 +530,17 @@ int Launcher::run() {
   take_statuses();
   const nlohmann::json last = write_line(true);
   std::fclose(jsonl);
+  if (given_up_ != nullptr) {
+    const Child& c = *given_up_;
+    std::fprintf(stderr,
+                 "cimarl launch: error: %s failed %zu times within %g s (--max-restarts %d, "
+                 "--restart-window %g), last %s; run stopped, no evaluation. Last line of %s: "
+                 "%s\n",
+                 c.name.c_str(), c.failures.size(), args_.restart_window_s, args_.max_restarts,
+                 args_.restart_window_s, c.last_exit.c_str(), log_path(c).c_str(),
+                 last_log_line(c).c_str());
+    return kGivenUpExitCode;
+  }
 
   std::string used;
   const proto::Checkpoint ckpt = read_latest_checkpoint(run_dir_, &used);
@@ -508,6 +591,11 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
                                 std::to_string(a.max_participants) + "), got " +
                                 std::to_string(a.workers));
   }
+  if (a.restart_delay_max_s < a.restart_delay_s) {
+    throw std::invalid_argument(
+        "--restart-delay-max (" + CLI::detail::to_string(a.restart_delay_max_s) +
+        ") must be >= --restart-delay (" + CLI::detail::to_string(a.restart_delay_s) + ")");
+  }
   const std::string run_dir =
       std::filesystem::absolute(a.out.empty() ? default_launch_dir(cfg) : a.out).string();
   Launcher launcher(a, cfg, run_dir);
@@ -521,30 +609,58 @@ void register_launch_command(CLI::App& app, CommandContext& ctx) {
   CLI::App* cmd = app.add_subcommand(
       "launch",
       "Distributed training on this host: replay, learner and K workers as processes over DDS "
-      "(built-in loopback configuration unless --dds-config); restarts children that die, "
+      "(built-in loopback configuration unless --dds-config); restarts children that die (with "
+      "a growing delay; gives up and stops the run, exit code 3, after --max-restarts failures "
+      "of one child within --restart-window), "
       "writes <out>/status.jsonl every second, stops on Ctrl-C/SIGTERM or after --episodes, "
       "then evaluates the final checkpoint (last line: the JSON of `cimarl eval --json`)");
   cmd->add_option("config", a->config, "Experiment config (configs/*.pbtxt)")->required();
-  cmd->add_option("--workers", a->workers, "Rollout worker processes")->capture_default_str();
+  cmd->add_option("--workers", a->workers, "Rollout worker processes")
+      ->capture_default_str()
+      ->check(at_least(1));
   cmd->add_option("--out", a->out,
                   "Run directory (default runs/launch_<algo>_<scenario>_seed<S>_<time>)");
   cmd->add_option("--episodes", a->episodes,
-                  "Stop when the workers' episodes reach this (default train.episodes)");
+                  "Stop when the workers' episodes reach this (default train.episodes)")
+      ->check(at_least(1));
   cmd->add_option("--set", a->sets, "Override a config field: field.path=value (repeatable)");
   cmd->add_option("--dds-config", a->dds_config,
                   "Cyclone XML configuration (default: CYCLONEDDS_URI, else built-in loopback)");
-  cmd->add_option("--domain", a->domain, "DDS domain id 0..232 (default: the config's dds.domain)");
+  cmd->add_option("--domain", a->domain, "DDS domain id 0..232 (default: the config's dds.domain)")
+      ->check(in_range(0, dds::kMaxDomainId));
   cmd->add_option("--run-id", a->run_id,
                   "Run id (default: the config's dds.run_id, else generated)");
   cmd->add_option("--eval-episodes", a->eval_episodes, "Episodes of the final evaluation")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
   cmd->add_option("--eval-seed", a->eval_seed, "Seed of the final evaluation")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(0));
   cmd->add_option("--grace", a->grace_s, "Seconds between SIGTERM and SIGKILL at a stop")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(above(0));
   cmd->add_option("--max-participants", a->max_participants,
                   "MaxAutoParticipantIndex of the built-in loopback configuration")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(in_range(4, dds::kMaxParticipants));
+  cmd->add_option("--max-restarts", a->max_restarts,
+                  "A child that dies more often than this within --restart-window is given up: "
+                  "the run stops, naming it and its last log line (exit code 3)")
+      ->capture_default_str()
+      ->check(at_least(0));
+  cmd->add_option("--restart-window", a->restart_window_s,
+                  "Seconds over which --max-restarts counts a child's failures")
+      ->capture_default_str()
+      ->check(above(0));
+  cmd->add_option("--restart-delay", a->restart_delay_s,
+                  "Seconds before a dead child is started again; doubles with each failure "
+                  "within --restart-window")
+      ->capture_default_str()
+      ->check(above(0));
+  cmd->add_option("--restart-delay-max", a->restart_delay_max_s,
+                  "Longest delay before a restart, seconds")
+      ->capture_default_str()
+      ->check(above(0));
   cmd->add_flag("--no-progress", a->no_progress, "No live progress line");
   cmd->callback([a, &ctx] { run_launch(*a, ctx); });
 }

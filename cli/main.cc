@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "common/config.h"
 #include "common/log.h"
 
@@ -25,6 +26,8 @@ int main(int argc, char** argv) {
   cimarl::cli::register_experiment_commands(app, ctx);
   cimarl::cli::register_tb_commands(app, ctx);
   cimarl::cli::register_render_commands(app, ctx);
+  // Every numeric flag of every command is range-checked while parsing (cli/flag_checks.h).
+  cimarl::cli::require_range_checks(app);
 
   app.parse_complete_callback([&] { cimarl::init_logging(log_level); });
   try {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "cli/render/draw.h"
 #include "cli/render/episode_trace.h"
 #include "common/config.h"
@@ -69,10 +70,15 @@ void register_render_commands(CLI::App& app, CommandContext& ctx) {
                    "Checkpoint file, or a run directory (its latest checkpoint)")
       ->required();
   render->add_option("--out", args->out, "Directory for episode_<k>.svg and episode_<k>.png");
-  render->add_option("--episodes", args->episodes, "Episodes to draw")->capture_default_str();
+  render->add_option("--episodes", args->episodes, "Episodes to draw")
+      ->capture_default_str()
+      ->check(at_least(1));
   render->add_option("--seed", args->seed, "Seed of the test episodes (as cimarl eval's)")
-      ->capture_default_str();
-  render->add_option("--width", args->width, "Image width in pixels")->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(0));
+  render->add_option("--width", args->width, "Image width in pixels")
+      ->capture_default_str()
+      ->check(at_least(100));
   render->callback([args, &ctx] { run_render(*args, ctx); });
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "common/random.h"
 #include "sim/env.h"
 #include "sim/particle/reference_replay.h"
@@ -126,7 +127,8 @@ void register_sim_commands(CLI::App& app, CommandContext& ctx) {
       "replay", "Replay episodes recorded from the Python MPE and compare step by step");
   replay->add_option("--reference", replay_args->reference, "reference JSON file")->required();
   replay->add_option("--tolerance", replay_args->tolerance, "largest absolute error to pass")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least_real(0));
   replay->callback([replay_args, &ctx] { ctx.exit_code = run_replay(*replay_args); });
 
   auto demo_args = std::make_shared<DemoArgs>();
@@ -136,9 +138,14 @@ void register_sim_commands(CLI::App& app, CommandContext& ctx) {
   for (const std::string& name : sim::scenario_names()) names += (names.empty() ? "" : ", ") + name;
   demo->add_option("--scenario", demo_args->scenario, "one of: " + names)->capture_default_str();
   demo->add_option("--envs", demo_args->envs, "environments stepped together")
-      ->capture_default_str();
-  demo->add_option("--episodes", demo_args->episodes, "episodes to finish")->capture_default_str();
-  demo->add_option("--seed", demo_args->seed, "run seed")->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(1));
+  demo->add_option("--episodes", demo_args->episodes, "episodes to finish")
+      ->capture_default_str()
+      ->check(at_least(1));
+  demo->add_option("--seed", demo_args->seed, "run seed")
+      ->capture_default_str()
+      ->check(at_least(0));
   demo->callback([demo_args] { run_demo(*demo_args); });
 }
 

@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "common/config.h"
 #include "learner/checkpoint.h"
 #include "learner/evaluate.h"
@@ -148,11 +149,12 @@ void register_train_commands(CLI::App& app, CommandContext& ctx) {
   auto targs = std::make_shared<TrainArgs>();
   CLI::App* train = app.add_subcommand("train", "Train in one process (deterministic for a seed)");
   train->add_option("config", targs->config, "Experiment config (configs/*.pbtxt)");
-  train->add_option("--seed", targs->seed, "Run seed (overrides the config's)");
+  train->add_option("--seed", targs->seed, "Run seed (overrides the config's)")->check(at_least(0));
   train->add_option("--out", targs->out,
                     "Run directory (default runs/<algo>_<scenario>_seed<S>_<time>)");
   train->add_option("--set", targs->sets, "Override a config field: field.path=value (repeatable)");
-  train->add_option("--episodes", targs->episodes, "Training episodes (overrides train.episodes)");
+  train->add_option("--episodes", targs->episodes, "Training episodes (overrides train.episodes)")
+      ->check(at_least(1));
   train->add_option("--resume", targs->resume,
                     "Continue the run in this directory from its latest checkpoint");
   train->add_flag("--no-progress", targs->no_progress, "No live progress line");
@@ -163,8 +165,12 @@ void register_train_commands(CLI::App& app, CommandContext& ctx) {
   eval->add_option("checkpoint", eargs->checkpoint,
                    "Checkpoint file, or a run directory (its latest checkpoint)")
       ->required();
-  eval->add_option("--episodes", eargs->episodes, "Test episodes")->capture_default_str();
-  eval->add_option("--seed", eargs->seed, "Seed of the test episodes")->capture_default_str();
+  eval->add_option("--episodes", eargs->episodes, "Test episodes")
+      ->capture_default_str()
+      ->check(at_least(1));
+  eval->add_option("--seed", eargs->seed, "Seed of the test episodes")
+      ->capture_default_str()
+      ->check(at_least(0));
   eval->add_option("--set", eargs->sets,
                    "Override an env field of the checkpoint's config, e.g. env.fidelity=dynamic "
                    "(repeatable; other fields are refused)");

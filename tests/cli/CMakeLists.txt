@@ -5,3 +5,5 @@ cimarl_test(cli_tensorboard_test SOURCES tensorboard_cli_test.cc
             LIBS cimarl_tensorboard cimarl_common nlohmann_json::nlohmann_json)
 cimarl_test(cli_render_test SOURCES render_test.cc LIBS cimarl_render cimarl_common)
 add_dependencies(cli_render_test cimarl)
+cimarl_test(cli_flags_test SOURCES flag_checks_test.cc LIBS cimarl_common)
+add_dependencies(cli_flags_test cimarl)

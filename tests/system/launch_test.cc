@@ -220,5 +220,59 @@ TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
   std::filesystem::remove_all(run);
 }
 
+// A learner that cannot start (every checkpoint in --out damaged) is restarted with a
+// growing delay, given up after --max-restarts failures within the window, and the run stops
+// on its own with exit code 3 and a message naming the role and its last log line.
+TEST(SystemLaunch, GivesUpOnALearnerThatCannotStart) {
+  const std::string run = temp_dir("launch_giveup");
+  make_dirs(checkpoint_dir(run));
+  write_file_atomic(checkpoint_path(run, 100), "not a checkpoint");
+  std::vector<std::string> args = {
+      CIMARL_BINARY,
+      "launch",
+      std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt",
+      "--workers",
+      "1",
+      "--out",
+      run,
+      "--domain",
+      std::to_string(test_domain(5)),
+      "--max-participants",
+      "8",
+      "--no-progress",
+      "--grace",
+      "5",
+      "--max-restarts",
+      "2",
+      "--restart-window",
+      "600",
+      "--restart-delay",
+      "0.1",
+      "--restart-delay-max",
+      "0.4"};
+  LaunchProcess launch(args, run + "/launch.out");
+  // Three starts, 0.1 s + 0.2 s apart, then the stop: seconds; the bound is for a loaded host.
+  const int code = launch.wait_exit(seconds(120));
+  const std::string out = read_file(run + "/launch.out");
+  ASSERT_EQ(code, 3) << out;
+  EXPECT_NE(out.find("learner failed 3 times within 600 s"), std::string::npos) << out;
+  EXPECT_NE(out.find("no intact checkpoint"), std::string::npos) << out;  // its last log line
+  size_t starts = 0;
+  for (size_t at = out.find("started learner"); at != std::string::npos;
+       at = out.find("started learner", at + 1)) {
+    ++starts;
+  }
+  EXPECT_EQ(starts, 3u) << out;
+  const json last = last_json_line(run + "/status.jsonl");
+  ASSERT_FALSE(last.is_null());
+  EXPECT_EQ(last["learner_restarts"].get<int>(), 2);
+  EXPECT_EQ(last["replay_restarts"].get<int>(), 0);
+  const json children = read_json_file(run + "/children.json");
+  EXPECT_EQ(children["replay"].get<int>(), -1);
+  EXPECT_EQ(children["learner"].get<int>(), -1);
+  EXPECT_EQ(children["workers"][0].get<int>(), -1);
+  std::filesystem::remove_all(run);
+}
+
 }  // namespace
 }  // namespace cimarl
