@@ -8,7 +8,9 @@ function(cimarl_test name)
     CIMARL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CIMARL_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
     CIMARL_BINARY="$<TARGET_FILE:cimarl>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # CYCLONEDDS_URI cleared: no test leaves loopback because of the environment it runs in
+  # (tests/support/test_domains.h clears it too, for runs outside ctest).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "CYCLONEDDS_URI=")
 endfunction()
 
 foreach(area common sim learner replay actor dds cli system)

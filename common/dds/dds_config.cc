@@ -1,5 +1,10 @@
 #include "common/dds/dds_config.h"
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <regex>
 #include <sstream>
@@ -10,12 +15,10 @@
 namespace cimarl::dds {
 namespace {
 
-constexpr int kMaxParticipantIndex = 120;  // ports of 120 participants fit a domain's 250
-
 void validate_max_participants(int max_participants) {
-  if (max_participants < 1 || max_participants > kMaxParticipantIndex) {
-    throw DdsError("max participants must be in 1.." + std::to_string(kMaxParticipantIndex) +
-                   ", got " + std::to_string(max_participants));
+  if (max_participants < 1 || max_participants > kMaxParticipants) {
+    throw DdsError("max participants must be in 1.." + std::to_string(kMaxParticipants) + ", got " +
+                   std::to_string(max_participants));
   }
 }
 
@@ -134,6 +137,46 @@ void MultiHostConfig::validate() const {
 std::string multihost_config_xml(const MultiHostConfig& config) {
   config.validate();
   return config_xml(config.interface_name, config.peers, config.max_participants, config.tuning);
+}
+
+CompletedPeers complete_peers(const std::vector<std::string>& peers,
+                              const std::vector<std::string>& own_addresses,
+                              const std::string& hostname, const std::string& interface_name) {
+  CompletedPeers out{peers, "", ""};
+  for (const std::string& peer : peers) {
+    const bool own =
+        std::find(own_addresses.begin(), own_addresses.end(), peer) != own_addresses.end();
+    if (own || (!hostname.empty() && peer == hostname) || peer == "localhost") return out;
+  }
+  if (!own_addresses.empty()) {
+    out.added = own_addresses.front();
+    out.peers.push_back(out.added);
+    return out;
+  }
+  out.warning = "interface " + interface_name +
+                " has no IPv4 address on this host, so this host could not be added to the "
+                "peers; on the host that uses this file, list its own address in --peers too, "
+                "or two roles on that host will not find each other";
+  return out;
+}
+
+std::vector<std::string> interface_addresses(const std::string& interface_name) {
+  std::vector<std::string> addresses;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return addresses;
+  for (const ifaddrs* it = list; it != nullptr; it = it->ifa_next) {
+    if (it->ifa_addr == nullptr || it->ifa_addr->sa_family != AF_INET ||
+        interface_name != it->ifa_name) {
+      continue;
+    }
+    char text[INET_ADDRSTRLEN] = {};
+    const auto* in = reinterpret_cast<const sockaddr_in*>(it->ifa_addr);
+    if (inet_ntop(AF_INET, &in->sin_addr, text, sizeof(text)) != nullptr) {
+      addresses.emplace_back(text);
+    }
+  }
+  freeifaddrs(list);
+  return addresses;
 }
 
 void validate_domain_id(int domain_id) {

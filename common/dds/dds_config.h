@@ -39,6 +39,25 @@ struct MultiHostConfig {
 };
 std::string multihost_config_xml(const MultiHostConfig& config);
 
+// Peers of a multi-host configuration completed for this host: without multicast two roles on
+// one host find each other only if the peers include this host (Cyclone sends discovery to
+// the listed addresses alone). `own_addresses` are this host's addresses on the configured
+// interface, `hostname` its name. If no peer is one of them, the first own address is added;
+// without own addresses (the interface is not on this host: the file is for another one)
+// nothing can be added and `warning` says what to do.
+struct CompletedPeers {
+  std::vector<std::string> peers;
+  std::string added;    // the address added, or empty
+  std::string warning;  // empty unless this host could not be added
+};
+CompletedPeers complete_peers(const std::vector<std::string>& peers,
+                              const std::vector<std::string>& own_addresses,
+                              const std::string& hostname, const std::string& interface_name);
+
+// IPv4 addresses of a network interface of this host (empty if it has none or no such
+// interface exists).
+std::vector<std::string> interface_addresses(const std::string& interface_name);
+
 // The configuration a process hands to dds_create_domain, and where it came from.
 struct EffectiveDdsConfig {
   std::string text;    // XML, or a Cyclone URI list (file://...), as dds_create_domain takes
@@ -55,6 +74,10 @@ EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, const st
 // As above with env_uri = getenv("CYCLONEDDS_URI").
 EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, int domain_id,
                                       int max_participants = 32);
+
+// Participants (processes) per host and domain a configuration allows: the ports of 120 fit
+// a domain's 250.
+constexpr int kMaxParticipants = 120;
 
 // Domain ids Cyclone can map to UDP ports (7400 + 250 x id).
 constexpr int kMaxDomainId = 232;

@@ -4,6 +4,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -13,6 +14,7 @@
 
 #include "common/dds/error.h"
 #include "common/dds/participant.h"
+#include "common/files.h"
 #include "dds_test_util.h"
 
 namespace cimarl::dds {
@@ -208,6 +210,55 @@ TEST(DdsConfig, DdsConfigCommandOutputAcceptedByCyclone) {
   EXPECT_THAT(participant.domain().config().text,
               HasSubstr("<MaxAutoParticipantIndex>12</MaxAutoParticipantIndex>"));
   std::remove(out.c_str());
+}
+
+TEST(DdsConfig, PeersCompletedWithThisHost) {
+  // This host listed (by address or name): nothing added.
+  EXPECT_TRUE(complete_peers({"10.0.0.1", "10.0.0.2"}, {"10.0.0.2"}, "b", "eth0").added.empty());
+  EXPECT_TRUE(complete_peers({"a", "b"}, {"10.0.0.2"}, "b", "eth0").added.empty());
+  // Only the other hosts listed: this host's address on the interface is added.
+  const CompletedPeers added = complete_peers({"10.0.0.1"}, {"10.0.0.2", "10.0.0.3"}, "b", "eth0");
+  EXPECT_EQ(added.added, "10.0.0.2");
+  EXPECT_EQ(added.peers, (std::vector<std::string>{"10.0.0.1", "10.0.0.2"}));
+  EXPECT_TRUE(added.warning.empty());
+  // The interface is not on this host: nothing to add, a warning naming it.
+  const CompletedPeers other = complete_peers({"10.0.0.1"}, {}, "b", "ens3");
+  EXPECT_EQ(other.peers, (std::vector<std::string>{"10.0.0.1"}));
+  EXPECT_THAT(other.warning, HasSubstr("interface ens3 has no IPv4 address on this host"));
+}
+
+TEST(DdsConfig, DdsConfigCommandAddsThisHostWhenOnlyOthersAreListed) {
+  const std::string out = temp_path("dds-config-others.xml");
+  const std::string log = temp_path("dds-config-others.log");
+  const std::string command = std::string(CIMARL_BINARY) +
+                              " dds-config --interface lo --peers 10.231.9.9 --out " + out + " 2>" +
+                              log;
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const std::string xml = read_file(out);
+  EXPECT_THAT(xml, HasSubstr("<Peer address=\"10.231.9.9\"/>"));
+  EXPECT_THAT(xml, HasSubstr("<Peer address=\"127.0.0.1\"/>"));  // lo's own address
+  EXPECT_THAT(read_file(log), HasSubstr("added this host's address 127.0.0.1 (interface lo)"));
+  std::remove(out.c_str());
+  std::remove(log.c_str());
+}
+
+// tests/support/test_domains.h: distinct domains per key, held against other processes, and
+// CYCLONEDDS_URI cleared.
+TEST(TestDomains, ClaimedPerKeyAndExcludeOtherProcesses) {
+  setenv("CYCLONEDDS_URI", "file:///nonexistent.xml", 1);
+  const int a = test_domain(40), b = test_domain(41);
+  EXPECT_EQ(std::getenv("CYCLONEDDS_URI"), nullptr);
+  EXPECT_NE(a, b);
+  EXPECT_EQ(test_domain(40), a);
+  for (const int d : {a, b}) {
+    EXPECT_GE(d, test_support::kFirstTestDomain);
+    EXPECT_LE(d, test_support::kLastTestDomain);
+  }
+  const pid_t child = fork();
+  if (child == 0) _exit(test_support::try_claim_domain(a) ? 1 : 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "another process claimed " << a;
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
-// Shared by the dds tests: a domain id per test (150..200) and a run id per process, so that
-// parallel test processes never see each other's data.
+// Shared by the dds tests: a domain id per test (claimed for this process, see
+// tests/support/test_domains.h) and a run id per process, so that parallel test processes
+// never see each other's data.
 #pragma once
 
 #include <unistd.h>
@@ -7,11 +8,12 @@
 #include <string>
 
 #include "common/dds/participant.h"
+#include "tests/support/test_domains.h"
 
 namespace cimarl::dds::testing {
 
-// Each test passes its own offset (0..50).
-inline int test_domain(int offset) { return 150 + offset; }
+// Each test passes its own key; the same key gives the same domain within a process.
+inline int test_domain(int key) { return test_support::test_domain(key); }
 
 inline std::string test_run_id() { return "dds-test-" + std::to_string(::getpid()); }
 

@@ -43,7 +43,7 @@ void expect_tags_at_monotone_steps(const std::map<std::string, std::vector<Scala
 
 TEST(SystemLaunch, WritesTensorBoardEventsPerRole) {
   const std::string run = system_testing::temp_dir("launch_tb");
-  const int domain = 180 + static_cast<int>(::getpid() % 10);
+  const int domain = system_testing::test_domain(4);
   const auto r = testing::run_cimarl(
       "launch " + std::string(CIMARL_SOURCE_DIR) +
       "/configs/maddpg_simple_spread.pbtxt --workers 1 --episodes 400 --eval-episodes 10"

@@ -1,15 +1,23 @@
 #!/bin/bash
 # Two network namespaces joined by a veth pair (addresses that exist only inside them):
 # a worker in one, replay and learner in the other, unicast peers written by
-# `cimarl dds-config`. Training must proceed (transitions stored > 0, updates > 0).
-# The namespaces are removed afterwards, always. Exit 77 (skipped) without root or netns.
+# `cimarl dds-config`. Training must proceed, judged by the counters the roles record in
+# their TensorBoard files (`cimarl tb-dump`): the learner's updates (batches of transitions
+# that crossed the veth), the episodes the worker reported over it, and the weight version
+# that reached the worker. The namespaces are removed afterwards, always. Exit 77 (skipped)
+# without root or netns, unless CIMARL_REQUIRE_NETNS=1 (CI): then that is a failure.
 # Usage: netns_test.sh CIMARL_BINARY CONFIG
 set -u
 cimarl=${1:?usage: netns_test.sh CIMARL_BINARY CONFIG}
 config=${2:?usage: netns_test.sh CIMARL_BINARY CONFIG}
 
-if [ "$(id -u)" != 0 ]; then echo "SKIP: needs root to create network namespaces"; exit 77; fi
-if ! ip netns list >/dev/null 2>&1; then echo "SKIP: 'ip netns' is not available"; exit 77; fi
+skip() {
+  if [ "${CIMARL_REQUIRE_NETNS:-0}" = 1 ]; then echo "FAIL: $* (CIMARL_REQUIRE_NETNS=1)"; exit 1; fi
+  echo "SKIP: $*"; exit 77
+}
+if [ "$(id -u)" != 0 ]; then skip "needs root to create network namespaces"; fi
+if ! ip netns list >/dev/null 2>&1; then skip "'ip netns' is not available"; fi
+unset CYCLONEDDS_URI  # the configurations below, nothing from the environment
 
 tag=$$
 ns_a=cimarl_a_$tag
@@ -18,7 +26,17 @@ veth_a=cva$tag
 veth_b=cvb$tag
 addr_a=10.231.0.1
 addr_b=10.231.0.2
-domain=$((140 + tag % 10))  # system gtests use 40..139, tests/dds 150..200
+# A test domain claimed as tests/support/test_domains.h does: a lock held while this runs.
+lock_dir=/tmp/cimarl-test-domains
+mkdir -p "$lock_dir" && chmod 1777 "$lock_dir" 2>/dev/null
+domain=
+for i in $(seq 0 179); do
+  d=$((20 + (tag + i) % 180))
+  exec 9>>"$lock_dir/$d.lock" 2>/dev/null || continue
+  if flock -n 9; then domain=$d; break; fi
+  exec 9>&-
+done
+[ -n "$domain" ] || { echo "FAIL: no free test domain in 20..199"; exit 1; }
 run_id=netns-$tag
 tmp=$(mktemp -d /tmp/cimarl_netns_XXXXXX)
 pids=()
@@ -55,7 +73,7 @@ pids+=($!)
 ip netns exec "$ns_b" timeout 90 "$cimarl" learner "$config" --out "$tmp/run" \
   --dds-config "$tmp/b.xml" "${common[@]}" >"$tmp/learner.log" 2>&1 &
 pids+=($!)
-ip netns exec "$ns_a" timeout 90 "$cimarl" worker "$config" --worker-id 0 \
+ip netns exec "$ns_a" timeout 90 "$cimarl" worker "$config" --worker-id 0 --out "$tmp/wrun" \
   --dds-config "$tmp/a.xml" "${common[@]}" >"$tmp/worker.log" 2>&1 &
 pids+=($!)
 
@@ -70,13 +88,25 @@ sleep 2
 kill -TERM "${pids[2]}"; wait "${pids[2]}"
 kill -TERM "${pids[1]}" "${pids[0]}"; wait "${pids[1]}" "${pids[0]}"
 
-stored=$(sed -n 's/.*replay: stopped with \([0-9]*\) transitions stored.*/\1/p' "$tmp/replay.log")
-gaps=$(sed -n 's/.*transitions stored, \([0-9]*\) gaps.*/\1/p' "$tmp/replay.log")
-updates=$(sed -n 's/.*learner: stopped after \([0-9]*\) updates.*/\1/p' "$tmp/learner.log")
-echo "netns: stored=$stored gaps=$gaps updates=$updates"
-[ -n "$stored" ] && [ "$stored" -gt 0 ] || fail "no transitions stored"
-[ -n "$updates" ] && [ "$updates" -gt 0 ] || fail "no updates"
-[ "$gaps" = 0 ] || fail "gaps: $gaps"
+# The last value of a scalar in a role's TensorBoard events.
+scalar() {
+  local file
+  file=$(ls "$1"/events.out.tfevents.* 2>/dev/null | tail -1)
+  [ -n "$file" ] || { echo -1; return; }
+  "$cimarl" tb-dump "$file" | awk -v t="$2" '$2 == t { v = $3 } END { printf "%d\n", v }'
+}
+updates=$(scalar "$tmp/run/tb/learner" system/updates)
+episodes=$(scalar "$tmp/run/tb/learner" system/episodes)
+replay_size=$(scalar "$tmp/run/tb/learner" system/replay_size)
+version=$(scalar "$tmp/wrun/tb/worker0" system/policy_version)
+wdrops=$(scalar "$tmp/wrun/tb/worker0" system/worker_drops)
+ldrops=$(scalar "$tmp/run/tb/learner" system/learner_drops)
+echo "netns: updates=$updates episodes=$episodes replay_size=$replay_size worker_version=$version drops=$wdrops/$ldrops"
+[ "$updates" -gt 0 ] || fail "no updates"
+[ "$episodes" -gt 0 ] || fail "the learner saw no worker episodes"
+[ "$replay_size" -gt 0 ] || fail "replay stored nothing"
+[ "$version" -gt 0 ] || fail "no weights reached the worker"
+[ "$wdrops" = 0 ] && [ "$ldrops" = 0 ] || fail "messages dropped"
 grep -q "configuration file '$tmp/a.xml'" "$tmp/worker.log" || fail "worker did not use the netns configuration"
 echo "PASS"
 exit 0

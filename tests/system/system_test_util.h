@@ -1,5 +1,5 @@
-// Shared by the system tests: a domain id per test (40..139, away from tests/dds' 150..200
-// and the benchmarks' 201..212), run ids, polling with deadlines, status.jsonl.
+// Shared by the system tests: a domain id per test (claimed for this process, see
+// tests/support/test_domains.h), run ids, polling with deadlines, status.jsonl.
 #pragma once
 
 #include <unistd.h>
@@ -13,10 +13,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/support/test_domains.h"
+
 namespace cimarl::system_testing {
 
-// Test `index` (0..4) gets 20 domains; the pid picks one so parallel ctest runs differ.
-inline int test_domain(int index) { return 40 + 20 * index + static_cast<int>(::getpid() % 20); }
+// Each test passes its own index; the same index gives the same domain within a process.
+inline int test_domain(int index) { return test_support::test_domain(index); }
 
 inline std::string test_run_id(const std::string& name) {
   return "system-" + name + "-" + std::to_string(::getpid());
