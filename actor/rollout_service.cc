@@ -148,7 +148,9 @@ bool RolloutService::poll(std::chrono::nanoseconds wait, const std::atomic<bool>
       waitset_.wait(wait);
       return false;
     }
-    publish_pending(stop, 0);
+    // One attempt (a write blocks up to max_blocking_time under back pressure): the caller
+    // publishes its status between attempts instead of waiting here for replay.
+    if (!publish_pending(stop, 1)) return false;
     take_messages();
   }
   if (!has_weights_) {

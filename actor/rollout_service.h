@@ -49,7 +49,8 @@ class RolloutService {
   // Steps and publishes until `stop`, then publishes what is pending.
   void run(const std::atomic<bool>& stop);
   // Takes new weights and statuses, then either steps the envs once or (no weights yet, no
-  // replay, no budget) waits up to `wait`. Returns true if it stepped.
+  // replay, no budget) waits up to `wait`; a publish that timed out (back pressure) returns
+  // at once, to be tried again on the next call. Returns true if it stepped.
   bool poll(std::chrono::nanoseconds wait, const std::atomic<bool>& stop);
   // Publishes the pending rows (at a stop); false if it gave up because of `stop`.
   bool flush(const std::atomic<bool>& stop);

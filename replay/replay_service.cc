@@ -235,6 +235,7 @@ void ReplayService::serve() {
 
 size_t ReplayService::poll(std::chrono::nanoseconds wait) {
   waitset_.wait(wait);
+  const double status_period = ctx_.cfg.dds().status_period_ms() / 1000.0;
   size_t handled = 0;
   for (;;) {
     const size_t n = transitions_reader_.take([this](const cimarl_msg_TransitionBatch& m) {
@@ -243,6 +244,8 @@ size_t ReplayService::poll(std::chrono::nanoseconds wait) {
     handled += n;
     serve();
     if (n == 0) break;
+    // Transitions that never pause must not hold off the heartbeat and snapshots (run()).
+    if (monotonic_seconds() - last_status_s_ >= status_period) break;
   }
   return handled;
 }
@@ -274,8 +277,9 @@ void ReplayService::run(const std::atomic<bool>& stop) {
       snapshot();
     }
   }
-  // What arrived before the stop is stored too (workers are stopped first).
-  poll(std::chrono::milliseconds(0));
+  // What arrived before the stop is stored too (workers are stopped first); poll returns
+  // early when a status is due, hence the loop.
+  while (poll(std::chrono::milliseconds(0)) > 0) publish_status();
   snapshot();
   publish_status();
   spdlog::info("replay: stopped with {} transitions stored, {} gaps, {} batches served",

@@ -47,7 +47,8 @@ class ReplayService {
   // Polls until `stop`; snapshots every replay.snapshot_period_s and once at the end.
   void run(const std::atomic<bool>& stop);
   // Waits up to `wait` for a message, then takes all transitions and requests and serves
-  // what the rate limiter allows. Returns the messages handled.
+  // what the rate limiter allows; returns early, with messages left, when a status is due
+  // (a stream that never pauses must not starve the heartbeat). Returns the messages handled.
   size_t poll(std::chrono::nanoseconds wait);
   void snapshot();
   void publish_status();

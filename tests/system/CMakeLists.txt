@@ -1,15 +1,16 @@
 # System tests of the distributed roles (issue 4): in-process, rogue participant,
 # multi-process `cimarl launch` with faults, and two network namespaces (netns_test.sh).
 cimarl_test(system_test SOURCES inprocess_test.cc inprocess_turtlebot3_test.cc rogue_test.cc
-            launch_test.cc launch_tensorboard_test.cc
+            launch_test.cc launch_tensorboard_test.cc saturated_learner_test.cc
             LIBS cimarl_replay_service cimarl_learner_service cimarl_rollout_service cimarl_trainer
                  nlohmann_json::nlohmann_json)
 add_dependencies(system_test cimarl)
 
-# Needs root and `ip netns`; exits 77 (skipped) otherwise.
+# Needs root and `ip netns`; exits 77 (skipped) otherwise, or fails when CIMARL_REQUIRE_NETNS=1
+# (CI, .ci/run, runs as root: there the multi-host path must be tested).
 add_test(NAME system.netns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.sh $<TARGET_FILE:cimarl>
          ${PROJECT_SOURCE_DIR}/configs/maddpg_simple_spread.pbtxt)
-set_tests_properties(system.netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+set_tests_properties(system.netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 ENVIRONMENT "CYCLONEDDS_URI=")
 
 # Benchmarks of the distributed roles (bench/distributed_bench.sh runs them); defined here,
 # not in bench/CMakeLists.txt, so the system owns its benchmarks.
