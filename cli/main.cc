@@ -33,7 +33,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int code = app.exit(e);
+    // A value out of range exits like every other refused argument (2), as before the checks.
+    return code == static_cast<int>(CLI::ExitCodes::ValidationError) ? 2 : code;
   } catch (const std::exception& e) {
     std::string cmd = "cimarl";
     for (const auto* sub : app.get_subcommands()) {

@@ -67,7 +67,7 @@ TEST(CliFlags, RefusesOutOfRangeValuesBeforeStarting) {
   };
   for (const Refusal& r : refusals) {
     const auto result = run_cimarl(r.args);
-    EXPECT_NE(result.exit_code, 0) << r.args << "\n" << result.output;
+    EXPECT_EQ(result.exit_code, 2) << r.args << "\n" << result.output;
     EXPECT_THAT(result.output, HasSubstr(r.message)) << r.args;
     // Refused while parsing: nothing was started, nothing written.
     EXPECT_FALSE(std::filesystem::exists(out)) << r.args << "\n" << result.output;

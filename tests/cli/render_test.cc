@@ -120,7 +120,8 @@ TEST_F(Render, CliDrawsEpisodesOfATrainedParticleRun) {
 TEST_F(Render, BadArgumentsAreRefused) {
   auto r = run_cimarl("render " + dir_ + " --episodes 0 --out " + dir_ + "/x");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("--episodes must be >= 1, got 0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--episodes: 0 is not allowed, must be >= 1"), std::string::npos)
+      << r.output;
   r = run_cimarl("render " + dir_ + " --episodes 2");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("--out DIR is required"), std::string::npos) << r.output;
