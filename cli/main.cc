@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "common/config.h"
 #include "common/log.h"
 
@@ -26,12 +27,16 @@ int main(int argc, char** argv) {
   cimarl::cli::register_tb_commands(app, ctx);
   cimarl::cli::register_render_commands(app, ctx);
   cimarl::cli::register_report_commands(app, ctx);
+  // Every numeric flag of every command is range-checked while parsing (cli/flag_checks.h).
+  cimarl::cli::require_range_checks(app);
 
   app.parse_complete_callback([&] { cimarl::init_logging(log_level); });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int code = app.exit(e);
+    // A value out of range exits like every other refused argument (2), as before the checks.
+    return code == static_cast<int>(CLI::ExitCodes::ValidationError) ? 2 : code;
   } catch (const std::exception& e) {
     std::string cmd = "cimarl";
     for (const auto* sub : app.get_subcommands()) {

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "cli/flag_checks.h"
 #include "cli/report/html_page.h"
 #include "cli/report/run_data.h"
 #include "cli/report/run_evaluation.h"
@@ -72,12 +73,15 @@ void register_report_commands(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--eval-episodes", args->eval.episodes,
                   "Test episodes of the latest checkpoint evaluated for the page, as cimarl eval "
                   "(0: none)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(0));
   cmd->add_option("--render-episodes", args->eval.render_episodes,
                   "Test episodes drawn on the page, as cimarl render (0: none)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(0));
   cmd->add_option("--seed", args->seed, "Seed of the test episodes (as cimarl eval's)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(at_least(0));
   cmd->callback([args, &ctx] { run_report(*args, ctx); });
 }
 
