@@ -14,6 +14,7 @@
 #include "actor/rollout_service.h"
 #include "cli/commands.h"
 #include "cli/launch.h"
+#include "cli/secure_option.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
 #include "common/dds/dds_config.h"
@@ -32,6 +33,8 @@ struct DdsConfigArgs {
   std::string peers;  // comma-separated
   std::string out;
   int max_participants = 32;
+  std::string secure;  // --secure DIR
+  std::string role;    // --role: whose identity the configuration carries
 };
 
 std::vector<std::string> split_peers(const std::string& list) {
@@ -49,6 +52,14 @@ void run_dds_config(const DdsConfigArgs& args) {
   config.interface_name = args.interface_name;
   config.peers = split_peers(args.peers);
   config.max_participants = args.max_participants;
+  if (!args.secure.empty()) {
+    if (args.role.empty()) throw std::invalid_argument("dds-config: --secure needs --role ROLE");
+    config.secure = true;
+    config.security = dds::SecurityFiles::in_directory(args.secure, args.role);
+    config.security.check_readable();
+  } else if (!args.role.empty()) {
+    throw std::invalid_argument("dds-config: --role " + args.role + " needs --secure DIR");
+  }
   const std::string xml = dds::multihost_config_xml(config);  // validates, throws naming field
   if (args.out.empty()) {
     std::fputs(xml.c_str(), stdout);
@@ -77,6 +88,7 @@ struct RoleArgs {
   uint32_t worker_id = 0;
   uint64_t incarnation = 0;
   bool fresh = false;  // learner / replay: ignore checkpoints and snapshots in --out
+  std::string secure;  // --secure DIR
 };
 
 void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
@@ -90,6 +102,7 @@ void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
   cmd->add_option("--max-participants", a.max_participants,
                   "MaxAutoParticipantIndex of the built-in loopback configuration")
       ->capture_default_str();
+  add_secure_option(cmd, a.secure);
   if (role == Role::kWorker) {
     cmd->add_option("--worker-id", a.worker_id, "This worker's id (the same after a restart)")
         ->capture_default_str();
@@ -125,6 +138,9 @@ void run_role(const RoleArgs& a, Role role, CommandContext& ctx) {
   po.domain_id = cfg.dds().domain();
   po.config_file = cfg.dds().config_file();
   po.max_participants = a.max_participants;
+  po.security_dir = a.secure;
+  po.security_role =
+      role == Role::kWorker ? "worker" : (role == Role::kReplay ? "replay" : "learner");
   dds::Participant participant(po);
   spdlog::info("{} of run {} on domain {} ({}): {}",
                role == Role::kWorker ? "worker " + std::to_string(a.worker_id)
@@ -211,6 +227,10 @@ void register_dds_commands(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--max-participants", args->max_participants,
                   "participants (processes) per host and domain, 1..120")
       ->capture_default_str();
+  add_secure_option(cmd, args->secure);
+  cmd->add_option("--role", args->role,
+                  "with --secure: the role whose identity this host's processes use (worker, "
+                  "replay, learner, launcher)");
   cmd->callback([args] { run_dds_config(*args); });
 }
 

@@ -24,6 +24,7 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "cli/secure_option.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
 #include "common/dds/endpoint.h"
@@ -55,6 +56,7 @@ struct LaunchArgs {
   double grace_s = 10;
   int max_participants = 32;
   bool no_progress = false;
+  std::string secure;  // --secure DIR (absolute after run_launch)
 };
 
 struct Child {
@@ -134,6 +136,10 @@ std::vector<std::string> Launcher::child_argv(const Child& c) const {
   if (!cfg_.dds().config_file().empty()) {
     argv.push_back("--dds-config");
     argv.push_back(cfg_.dds().config_file());
+  }
+  if (!args_.secure.empty()) {  // each child uses its own role's identity
+    argv.push_back("--secure");
+    argv.push_back(args_.secure);
   }
   if (c.role == "worker") {
     argv.push_back("--worker-id");
@@ -388,6 +394,8 @@ int Launcher::run() {
   po.domain_id = cfg_.dds().domain();
   po.config_file = cfg_.dds().config_file();
   po.max_participants = args_.max_participants;
+  po.security_dir = args_.secure;
+  po.security_role = "launcher";
   participant_ = std::make_unique<dds::Participant>(po);
   status_reader_ = std::make_unique<dds::Reader<cimarl_msg_Status>>(*participant_);
   spdlog::info("launch: run {} in {} on domain {} ({}), {} workers, until {} episodes",
@@ -508,9 +516,14 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
                                 std::to_string(a.max_participants) + "), got " +
                                 std::to_string(a.workers));
   }
+  LaunchArgs checked = a;
+  if (!a.secure.empty()) {
+    checked.secure = std::filesystem::absolute(a.secure).string();
+    check_security_dir(checked.secure, {"replay", "learner", "worker", "launcher"});
+  }
   const std::string run_dir =
       std::filesystem::absolute(a.out.empty() ? default_launch_dir(cfg) : a.out).string();
-  Launcher launcher(a, cfg, run_dir);
+  Launcher launcher(checked, cfg, run_dir);
   ctx.exit_code = launcher.run();
 }
 
@@ -546,6 +559,7 @@ void register_launch_command(CLI::App& app, CommandContext& ctx) {
                   "MaxAutoParticipantIndex of the built-in loopback configuration")
       ->capture_default_str();
   cmd->add_flag("--no-progress", a->no_progress, "No live progress line");
+  add_secure_option(cmd, a->secure);  // children: their role's identity; launcher: launcher/
   cmd->callback([a, &ctx] { run_launch(*a, ctx); });
 }
 

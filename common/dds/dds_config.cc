@@ -30,7 +30,8 @@ void validate_xml_token(const std::string& value, const std::string& field) {
 }
 
 std::string config_xml(const std::string& interface_name, const std::vector<std::string>& peers,
-                       int max_participants, const TransportTuning& tuning) {
+                       int max_participants, const TransportTuning& tuning,
+                       const SecurityFiles* security) {
   std::ostringstream xml;
   xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       << "<CycloneDDS xmlns=\"https://cdds.io/config\">\n"
@@ -52,8 +53,9 @@ std::string config_xml(const std::string& interface_name, const std::vector<std:
       << "      <SocketReceiveBufferSize min=\"" << tuning.socket_receive_buffer << "B\"/>\n"
       << "      <Watermarks><WhcHigh>" << tuning.writer_history_high_watermark
       << "B</WhcHigh></Watermarks>\n"
-      << "    </Internal>\n"
-      << "  </Domain>\n"
+      << "    </Internal>\n";
+  if (security != nullptr) xml << security_xml(*security, 4);
+  xml << "  </Domain>\n"
       << "</CycloneDDS>\n";
   return xml.str();
 }
@@ -117,10 +119,11 @@ void TransportTuning::validate() const {
   }
 }
 
-std::string loopback_config_xml(int max_participants, const TransportTuning& tuning) {
+std::string loopback_config_xml(int max_participants, const TransportTuning& tuning,
+                                const SecurityFiles* security) {
   validate_max_participants(max_participants);
   tuning.validate();
-  return config_xml("lo", {"127.0.0.1"}, max_participants, tuning);
+  return config_xml("lo", {"127.0.0.1"}, max_participants, tuning, security);
 }
 
 void MultiHostConfig::validate() const {
@@ -133,7 +136,8 @@ void MultiHostConfig::validate() const {
 
 std::string multihost_config_xml(const MultiHostConfig& config) {
   config.validate();
-  return config_xml(config.interface_name, config.peers, config.max_participants, config.tuning);
+  return config_xml(config.interface_name, config.peers, config.max_participants, config.tuning,
+                    config.secure ? &config.security : nullptr);
 }
 
 void validate_domain_id(int domain_id) {
@@ -144,8 +148,21 @@ void validate_domain_id(int domain_id) {
 }
 
 EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, const std::string& env_uri,
-                                      int domain_id, int max_participants) {
+                                      int domain_id, int max_participants,
+                                      const SecurityFiles* security) {
   validate_domain_id(domain_id);
+  // A user configuration is kept as it is; the <Security> element follows as a fragment.
+  const auto secured = [security](EffectiveDdsConfig config, const std::string& contents) {
+    if (security == nullptr) return config;
+    static const std::regex kSecurity(R"(<\s*Security\b)");
+    if (std::regex_search(contents, kSecurity)) {
+      throw DdsError(config.source +
+                     " has its own <Security> section and --secure was given: use one of them");
+    }
+    config.text += "," + security_fragment_xml(*security);
+    config.source += " with DDS Security (role " + security->role + ")";
+    return config;
+  };
   if (!explicit_file.empty()) {
     const std::string source = "DDS configuration file '" + explicit_file + "'";
     std::string contents;
@@ -155,20 +172,25 @@ EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, const st
       throw DdsError(source + " cannot be read");
     }
     check_user_config(contents, source, domain_id);
-    return {contents, source};
+    return secured({contents, source}, contents);
   }
   if (!env_uri.empty()) {
     const std::string source = "CYCLONEDDS_URI='" + env_uri + "'";
-    check_user_config(user_config_contents(env_uri, source), source, domain_id);
-    return {env_uri, source};
+    const std::string contents = user_config_contents(env_uri, source);
+    check_user_config(contents, source, domain_id);
+    return secured({env_uri, source}, contents);
+  }
+  if (security != nullptr) {
+    return {loopback_config_xml(max_participants, {}, security),
+            "built-in loopback configuration with DDS Security (role " + security->role + ")"};
   }
   return {loopback_config_xml(max_participants), "built-in loopback configuration"};
 }
 
 EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, int domain_id,
-                                      int max_participants) {
+                                      int max_participants, const SecurityFiles* security) {
   const char* env = std::getenv("CYCLONEDDS_URI");
-  return resolve_dds_config(explicit_file, env ? env : "", domain_id, max_participants);
+  return resolve_dds_config(explicit_file, env ? env : "", domain_id, max_participants, security);
 }
 
 }  // namespace cimarl::dds

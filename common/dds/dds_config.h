@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "common/dds/security.h"
+
 namespace cimarl::dds {
 
 // Message and buffer sizes for ~1 MB samples (policy weights) and ~50 KB transition batches.
@@ -24,8 +26,10 @@ struct TransportTuning {
 
 // The built-in configuration: interface `lo`, AllowMulticast false, unicast peer 127.0.0.1,
 // ParticipantIndex auto, MaxAutoParticipantIndex = max_participants (participants per host
-// per domain; 1..120). Applies to any domain id.
-std::string loopback_config_xml(int max_participants = 32, const TransportTuning& tuning = {});
+// per domain; 1..120). Applies to any domain id. With `security`, the <Security> element of
+// that role's identity is inside <Domain> (files are not checked here: check_readable()).
+std::string loopback_config_xml(int max_participants = 32, const TransportTuning& tuning = {},
+                                const SecurityFiles* security = nullptr);
 
 // Multi-host configuration: one named interface, no multicast, unicast discovery of `peers`
 // (host names or addresses; list every host, this one included).
@@ -34,6 +38,8 @@ struct MultiHostConfig {
   std::vector<std::string> peers;
   int max_participants = 32;
   TransportTuning tuning;
+  bool secure = false;  // true: <Security> of `security` inside <Domain>
+  SecurityFiles security;
 
   void validate() const;  // throws DdsError naming the field and value
 };
@@ -49,12 +55,16 @@ struct EffectiveDdsConfig {
 // the built-in loopback configuration. A user configuration must name a network interface
 // (cimarl refuses to let Cyclone pick one) and must not be restricted to another domain id
 // than `domain_id`; errors name the file.
+// With `security` (--secure): the built-in configuration gets the <Security> element; a
+// user configuration gets it as a second fragment and must not have its own <Security>.
 EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, const std::string& env_uri,
-                                      int domain_id, int max_participants = 32);
+                                      int domain_id, int max_participants = 32,
+                                      const SecurityFiles* security = nullptr);
 
 // As above with env_uri = getenv("CYCLONEDDS_URI").
 EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, int domain_id,
-                                      int max_participants = 32);
+                                      int max_participants = 32,
+                                      const SecurityFiles* security = nullptr);
 
 // Domain ids Cyclone can map to UDP ports (7400 + 250 x id).
 constexpr int kMaxDomainId = 232;

@@ -8,6 +8,8 @@
 namespace cimarl::dds {
 namespace {
 
+constexpr int kMaxSecureDomainId = 230;  // Cyclone 0.10 refuses larger ids in governance files
+
 std::recursive_mutex& registry_mutex() {
   static std::recursive_mutex mutex;
   return mutex;
@@ -74,9 +76,23 @@ Participant::Participant(std::shared_ptr<Domain> domain) : domain_(std::move(dom
 Participant::Participant(const ParticipantOptions& options)
     : Participant([&] {
         options.validate();
-        return Domain::open(
-            options.domain_id,
-            resolve_dds_config(options.config_file, options.domain_id, options.max_participants));
+        if (options.security_dir.empty()) {
+          return Domain::open(
+              options.domain_id,
+              resolve_dds_config(options.config_file, options.domain_id, options.max_participants));
+        }
+        if (options.domain_id > kMaxSecureDomainId) {
+          throw DdsError("with DDS Security the domain id must be in 0.." +
+                         std::to_string(kMaxSecureDomainId) +
+                         " (the most Cyclone's access control accepts), got " +
+                         std::to_string(options.domain_id));
+        }
+        const SecurityFiles security =
+            SecurityFiles::in_directory(options.security_dir, options.security_role);
+        security.check_readable();
+        return Domain::open(options.domain_id,
+                            resolve_dds_config(options.config_file, options.domain_id,
+                                               options.max_participants, &security));
       }()) {}
 
 Participant::~Participant() {

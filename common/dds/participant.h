@@ -41,6 +41,10 @@ struct ParticipantOptions {
   int domain_id = 0;
   std::string config_file;  // --dds-config; empty: CYCLONEDDS_URI, else built-in loopback
   int max_participants = 32;
+  // --secure: DDS Security with the identity of `security_role` in this directory
+  // (deploy/make-security.sh); empty: none.
+  std::string security_dir;
+  std::string security_role;
 
   void validate() const;  // throws DdsError naming the field and value
 };
@@ -49,7 +53,8 @@ struct ParticipantOptions {
 class Participant {
  public:
   explicit Participant(std::shared_ptr<Domain> domain);
-  // Resolves the configuration (resolve_dds_config), opens the domain, creates the participant.
+  // Resolves the configuration (resolve_dds_config; with security_dir, checks that the
+  // role's files are readable first), opens the domain, creates the participant.
   explicit Participant(const ParticipantOptions& options);
   ~Participant();
   Participant(const Participant&) = delete;

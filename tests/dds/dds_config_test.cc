@@ -210,5 +210,51 @@ TEST(DdsConfig, DdsConfigCommandOutputAcceptedByCyclone) {
   std::remove(out.c_str());
 }
 
+// --secure: the <Security> element inside <Domain>, still bound to loopback; files named.
+TEST(DdsConfig, SecureLoopbackConfigHasSecurityInsideDomain) {
+  const SecurityFiles files = SecurityFiles::in_directory("/sec", "worker");
+  const std::string xml = loopback_config_xml(32, {}, &files);
+  EXPECT_THAT(xml, HasSubstr("<NetworkInterface name=\"lo\"/>"));
+  EXPECT_THAT(xml,
+              HasSubstr("<IdentityCertificate>file:/sec/worker/cert.pem</IdentityCertificate>"));
+  EXPECT_THAT(xml, HasSubstr("<IdentityCA>file:/sec/ca.pem</IdentityCA>"));
+  EXPECT_THAT(xml, HasSubstr("<PrivateKey>file:/sec/worker/key.pem</PrivateKey>"));
+  EXPECT_THAT(xml, HasSubstr("<Governance>file:/sec/governance.p7s</Governance>"));
+  EXPECT_THAT(xml, HasSubstr("<PermissionsCA>file:/sec/ca.pem</PermissionsCA>"));
+  EXPECT_THAT(xml, HasSubstr("<Permissions>file:/sec/worker/permissions.p7s</Permissions>"));
+  EXPECT_LT(xml.find("<Security>"), xml.find("</Domain>"));
+  EXPECT_EQ(loopback_config_xml(32).find("Security"), std::string::npos);
+}
+
+TEST(DdsConfig, SecurityFilesRefusedNamingTheMissingFile) {
+  const std::string dir = temp_path("security-missing");
+  try {
+    SecurityFiles::in_directory(dir, "replay").check_readable();
+    FAIL() << "no error for a missing security directory";
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(dir + "/ca.pem"));
+    EXPECT_THAT(e.what(), HasSubstr("replay"));
+  }
+  EXPECT_THROW(SecurityFiles::in_directory("/a<b", "worker"), DdsError);
+  EXPECT_THROW(SecurityFiles::in_directory("/sec", "Worker/../x"), DdsError);
+}
+
+TEST(DdsConfig, SecureUserConfigGetsSecurityFragmentUnlessItHasOne) {
+  const SecurityFiles files = SecurityFiles::in_directory("/sec", "learner");
+  const std::string plain = write_temp("secure-user.xml", loopback_config_xml(8));
+  const EffectiveDdsConfig c = resolve_dds_config(plain, "", 3, 8, &files);
+  EXPECT_THAT(c.text, HasSubstr(",<CycloneDDS"));
+  EXPECT_THAT(c.text, HasSubstr("file:/sec/learner/cert.pem"));
+  EXPECT_THAT(c.source, HasSubstr("role learner"));
+  const std::string own = write_temp("secure-own.xml", loopback_config_xml(8, {}, &files));
+  try {
+    resolve_dds_config(own, "", 3, 8, &files);
+    FAIL() << "a configuration with its own <Security> was combined with --secure";
+  } catch (const DdsError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(own));
+  }
+  EXPECT_NO_THROW(resolve_dds_config(own, "", 3, 8, nullptr));
+}
+
 }  // namespace
 }  // namespace cimarl::dds

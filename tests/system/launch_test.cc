@@ -26,6 +26,7 @@ namespace {
 using nlohmann::json;
 using std::chrono::seconds;
 using system_testing::last_json_line;
+using system_testing::LaunchProcess;
 using system_testing::read_json_file;
 using system_testing::temp_dir;
 using system_testing::test_domain;
@@ -40,47 +41,6 @@ int64_t snapshot_total_added(const std::string& path, const ServiceContext& ctx)
   buffer.restore(bytes.substr(12 + state_len + 4), path);
   return buffer.total_added();
 }
-
-class LaunchProcess {
- public:
-  LaunchProcess(const std::vector<std::string>& args, const std::string& stdout_path) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      const int fd = open(stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(fd, STDOUT_FILENO);
-      dup2(fd, STDERR_FILENO);
-      std::vector<char*> argv;
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-  }
-  ~LaunchProcess() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);  // its children die with it (PR_SET_PDEATHSIG)
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  // Exit status, or -1 if it did not exit within `timeout`.
-  int wait_exit(std::chrono::seconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        exited_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return -1;
-  }
-  pid_t pid() const { return pid_; }
-
- private:
-  pid_t pid_ = -1;
-  bool exited_ = false;
-};
 
 TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
   const std::string run = temp_dir("launch");

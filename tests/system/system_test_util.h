@@ -2,6 +2,9 @@
 // and the benchmarks' 201..212), run ids, polling with deadlines, status.jsonl.
 #pragma once
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -10,6 +13,7 @@
 #include <functional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -54,6 +58,51 @@ inline nlohmann::json last_json_line(const std::string& path) {
     return nullptr;
   }
 }
+
+// A child process (e.g. `cimarl launch`) with its output in a file; SIGKILLed if still running
+// when destroyed (launch's children die with it: PR_SET_PDEATHSIG).
+class LaunchProcess {
+ public:
+  LaunchProcess(const std::vector<std::string>& args, const std::string& stdout_path) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      const int fd = open(stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      std::vector<char*> argv;
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~LaunchProcess() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  LaunchProcess(const LaunchProcess&) = delete;
+  LaunchProcess& operator=(const LaunchProcess&) = delete;
+  // Exit status, or -1 if it did not exit within `timeout`.
+  int wait_exit(std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return -1;
+  }
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+  bool exited_ = false;
+};
 
 inline nlohmann::json read_json_file(const std::string& path) {
   std::ifstream in(path);

@@ -1,0 +1,19 @@
+// `--secure DIR` of the distributed commands (worker, replay, learner, launch, dds-config):
+// DDS Security with the identities in a directory made by deploy/make-security.sh.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace cimarl::cli {
+
+// Adds `--secure DIR` to `cmd`; the directory is stored in `dir` (empty: no security).
+void add_secure_option(CLI::App* cmd, std::string& dir);
+
+// Throws naming the file if an identity of `roles` in `dir` is missing or unreadable, so that
+// nothing starts with a half-usable directory.
+void check_security_dir(const std::string& dir, const std::vector<std::string>& roles);
+
+}  // namespace cimarl::cli

@@ -1,0 +1,323 @@
+// DDS Security (`--secure DIR`, deploy/make-security.sh): a secure `cimarl launch` trains;
+// a participant without a certificate and one whose permissions do not allow publishing
+// transitions take no part; the payload on the wire is encrypted (Cyclone's own packet
+// capture of this process, with a plain run as the control). Refused peers never match, so
+// the assertions are on matched counts and on the counters launch writes to status.jsonl.
+#include <signal.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/config.h"
+#include "common/dds/dds_config.h"
+#include "common/dds/endpoint.h"
+#include "common/dds/error.h"
+#include "common/dds/messages.h"
+#include "common/dds/participant.h"
+#include "common/files.h"
+#include "learner/service_context.h"
+#include "tests/system/system_test_util.h"
+
+namespace cimarl {
+namespace {
+
+using nlohmann::json;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+using system_testing::last_json_line;
+using system_testing::LaunchProcess;
+using system_testing::temp_dir;
+using system_testing::wait_until;
+
+// Domains 213..230 (secure runs need <= 230; other tests use 40..212); the pid picks a block.
+int secure_domain(int index) { return 213 + 6 * static_cast<int>(::getpid() % 3) + index; }
+
+// A `cimarl launch` of 1 worker that trains until stopped, secure unless `secure_dir` is empty.
+class LaunchedRun {
+ public:
+  LaunchedRun(const std::string& name, int domain, const std::string& secure_dir,
+              const std::string& run_id = "")
+      : dir_(temp_dir("secure_" + name)), domain_(domain) {
+    std::vector<std::string> args = {
+        CIMARL_BINARY,
+        "launch",
+        std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt",
+        "--workers",
+        "1",
+        "--out",
+        dir_,
+        "--episodes",
+        "10000000",
+        "--domain",
+        std::to_string(domain),
+        "--eval-episodes",
+        "10",
+        "--grace",
+        "5",
+        "--max-participants",
+        "8",
+        "--no-progress",
+        "--set",
+        "train.batch_size=128",
+        "--set",
+        "train.warmup_transitions=500",
+        "--set",
+        "dds.status_period_ms=100"};
+    if (!secure_dir.empty()) {
+      args.push_back("--secure");
+      args.push_back(secure_dir);
+    }
+    if (!run_id.empty()) {
+      args.push_back("--run-id");
+      args.push_back(run_id);
+    }
+    process_ = std::make_unique<LaunchProcess>(args, dir_ + "/launch.out");
+  }
+
+  json status() const { return last_json_line(dir_ + "/status.jsonl"); }
+  int64_t counter(const char* key) const {
+    const json s = status();
+    return s.is_null() ? -1 : s[key].get<int64_t>();
+  }
+  bool wait_for_updates(int64_t n, seconds timeout) const {
+    return wait_until([&] { return counter("updates") >= n; }, timeout);
+  }
+  // The run's identity (run id, fingerprint) from the config launch wrote.
+  ServiceContext context() const { return make_service_context(load_config_file(config_path())); }
+  std::string config_path() const { return dir_ + "/config.pbtxt"; }
+  // SIGTERM: workers stop, replay drains, the final line goes to status.jsonl; exit code.
+  int stop() {
+    kill(process_->pid(), SIGTERM);
+    return process_->wait_exit(seconds(60));
+  }
+  std::string output() const { return read_file(dir_ + "/launch.out"); }
+  const std::string& dir() const { return dir_; }
+  int domain() const { return domain_; }
+
+ private:
+  std::string dir_;
+  int domain_;
+  std::unique_ptr<LaunchProcess> process_;
+};
+
+// `count` transitions per batch of valid values for the run (they would be stored if used).
+dds::TransitionArrays plausible_transitions(const ServiceContext& ctx, uint32_t count) {
+  dds::TransitionArrays a;
+  a.resize(ctx.shape, count);
+  std::fill(a.obs.begin(), a.obs.end(), 0.25f);
+  std::fill(a.actions.begin(), a.actions.end(), 0.1f);
+  std::fill(a.rewards.begin(), a.rewards.end(), -1.0f);
+  std::fill(a.next_obs.begin(), a.next_obs.end(), 0.25f);
+  std::fill(a.terminal.begin(), a.terminal.end(), 0);
+  return a;
+}
+
+// Publishes `batches` batches as worker `worker_id`; returns how many were written.
+int publish_transitions(dds::Writer<cimarl_msg_TransitionBatch>& writer, const ServiceContext& ctx,
+                        uint32_t worker_id, int batches, uint32_t count) {
+  const dds::TransitionArrays a = plausible_transitions(ctx, count);
+  int written = 0;
+  for (int k = 0; k < batches; ++k) {
+    cimarl_msg_TransitionBatch t{};
+    t.run_id = const_cast<char*>(ctx.identity.run_id.c_str());
+    t.fingerprint = ctx.identity.fingerprint;
+    t.worker_id = worker_id;
+    t.sequence_number = static_cast<uint64_t>(k);
+    t.transitions = dds::borrow_block(a);
+    if (writer.write(t) == dds::WriteResult::kWritten) ++written;
+  }
+  return written;
+}
+
+class SystemSecure : public ::testing::Test {
+ protected:
+  // One security directory for the whole binary, made by the script users run.
+  static void SetUpTestSuite() {
+    dir_ = new std::string(temp_dir("secure_dir") + "/security");
+    const std::string cmd = "bash " + std::string(CIMARL_SOURCE_DIR) + "/deploy/make-security.sh " +
+                            *dir_ + " --roles replay,learner,worker,launcher,observer > " + *dir_ +
+                            ".log 2>&1";
+    script_status_ = std::system(cmd.c_str());
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  void SetUp() override {
+    ASSERT_EQ(script_status_, 0) << "deploy/make-security.sh failed: " << read_file(*dir_ + ".log");
+  }
+  static dds::ParticipantOptions member(int domain, const std::string& role) {
+    dds::ParticipantOptions po;
+    po.domain_id = domain;
+    po.max_participants = 8;
+    po.security_dir = *dir_;
+    po.security_role = role;
+    return po;
+  }
+
+  static std::string* dir_;
+  static int script_status_;
+};
+std::string* SystemSecure::dir_ = nullptr;
+int SystemSecure::script_status_ = -1;
+
+// 1. Transitions reach replay, the learner updates, and its weights reach the worker, whose
+//    Status (read here with the subscribe-only observer identity) reports their version.
+TEST_F(SystemSecure, SecureLaunchTrainsAndWeightsReachTheWorker) {
+  LaunchedRun run("trains", secure_domain(0), *dir_);
+  ASSERT_TRUE(run.wait_for_updates(10, seconds(40)))
+      << "no updates; last status " << run.status() << "\n"
+      << run.output();
+  EXPECT_GT(run.counter("transitions_stored"), 0);
+  EXPECT_GT(run.counter("policy_version"), 0);
+  EXPECT_EQ(run.counter("transition_gaps"), 0);
+
+  dds::Participant observer(member(run.domain(), "observer"));
+  dds::Reader<cimarl_msg_Status> status(observer);
+  const std::string run_id = run.context().identity.run_id;
+  uint64_t worker_version = 0;
+  EXPECT_TRUE(wait_until(
+      [&] {
+        status.take([&](const cimarl_msg_Status& m) {
+          if (m.run_id != nullptr && run_id == m.run_id && m.role != nullptr &&
+              std::string(m.role) == "worker") {
+            worker_version = std::max(worker_version, m.policy_version);
+          }
+        });
+        return worker_version > 0;
+      },
+      seconds(10)))
+      << "the observer saw no worker status with weights (matched writers "
+      << status.matched_writers() << ")";
+  EXPECT_EQ(run.stop(), 130);
+  EXPECT_EQ(run.counter("transitions_stored"), run.counter("transitions_published"));
+}
+
+// 2. A participant without a certificate (the plain loopback configuration) on the run's
+//    domain matches no reader and no writer; nothing it publishes is stored.
+TEST_F(SystemSecure, ParticipantWithoutCertificateTakesNoPart) {
+  LaunchedRun run("unauthenticated", secure_domain(1), *dir_);
+  ASSERT_TRUE(run.wait_for_updates(5, seconds(40))) << run.status() << "\n" << run.output();
+  const ServiceContext ctx = run.context();
+  dds::ParticipantOptions plain;
+  plain.domain_id = run.domain();
+  plain.max_participants = 8;
+  dds::Participant rogue(plain);
+  dds::Writer<cimarl_msg_TransitionBatch> transitions(rogue);
+  dds::Reader<cimarl_msg_Status> status(rogue);
+  // Secure discovery takes ~0.1 s; a member would have matched long before this.
+  EXPECT_FALSE(transitions.wait_for_readers(1, seconds(3)));
+  EXPECT_EQ(status.matched_writers(), 0u);
+  EXPECT_EQ(publish_transitions(transitions, ctx, 1000, 20, 10), 20);
+  std::this_thread::sleep_for(milliseconds(1000));
+  EXPECT_EQ(transitions.matched_readers(), 0u);
+  EXPECT_EQ(run.stop(), 130);
+  const json last = run.status();
+  ASSERT_FALSE(last.is_null());
+  EXPECT_GT(last["transitions_published"].get<int64_t>(), 0);
+  EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
+  EXPECT_EQ(last["transition_gaps"].get<int64_t>(), 0);
+  for (const auto& [reason, n] : last["dropped"].items()) EXPECT_EQ(n.get<int64_t>(), 0) << reason;
+}
+
+// 3. A participant with a certificate of the same CA whose permissions only subscribe
+//    (observer) cannot create a transitions writer: "Not Allowed By Security".
+TEST_F(SystemSecure, MemberWithoutPublishPermissionCannotWriteTransitions) {
+  LaunchedRun run("observer", secure_domain(2), *dir_);
+  ASSERT_TRUE(run.wait_for_updates(5, seconds(40))) << run.status() << "\n" << run.output();
+  dds::Participant observer(member(run.domain(), "observer"));
+  dds::Reader<cimarl_msg_Status> status(observer);  // what it may do works
+  EXPECT_TRUE(status.wait_for_writers(3, seconds(5))) << status.matched_writers();
+  EXPECT_THROW(dds::Writer<cimarl_msg_TransitionBatch> w(observer), dds::DdsError);
+  EXPECT_THROW(dds::Writer<cimarl_msg_PolicyWeights> w(observer), dds::DdsError);
+  EXPECT_THROW(dds::Writer<cimarl_msg_Status> w(observer), dds::DdsError);
+  std::this_thread::sleep_for(milliseconds(300));
+  EXPECT_EQ(run.stop(), 130);
+  const json last = run.status();
+  ASSERT_FALSE(last.is_null());
+  EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
+}
+
+// Occurrences of `marker` in a file.
+int count_in_file(const std::string& path, const std::string& marker) {
+  const std::string bytes = read_file(path);
+  int n = 0;
+  for (size_t at = bytes.find(marker); at != std::string::npos; at = bytes.find(marker, at + 1)) {
+    ++n;
+  }
+  return n;
+}
+
+// This process joins a run as a worker (member identity in the secure case) with Cyclone's
+// packet capture on, publishes transitions carrying the run id `marker`, and returns the
+// number of times the marker appears in the capture. The transitions must be stored.
+int marker_on_the_wire(const std::string& name, int domain, const std::string& secure_dir,
+                       const std::string& marker) {
+  LaunchedRun run(name, domain, secure_dir, marker);
+  EXPECT_TRUE(run.wait_for_updates(3, seconds(40))) << run.status() << "\n" << run.output();
+  const ServiceContext ctx = run.context();
+  const std::string pcap = run.dir() + "/this_process.pcap";
+  std::string xml = dds::loopback_config_xml(8);
+  xml.insert(xml.rfind("  </Domain>"),
+             "    <Tracing><PacketCaptureFile>" + pcap + "</PacketCaptureFile></Tracing>\n");
+  const std::string config = run.dir() + "/capture.xml";
+  write_file_atomic(config, xml);
+  int found = -1;
+  {
+    dds::ParticipantOptions po;
+    po.domain_id = domain;
+    po.max_participants = 8;
+    po.config_file = config;  // --dds-config; with security: plus the <Security> fragment
+    if (!secure_dir.empty()) {
+      po.security_dir = secure_dir;
+      po.security_role = "worker";
+    }
+    dds::Participant participant(po);
+    dds::Writer<cimarl_msg_TransitionBatch> writer(participant);
+    EXPECT_TRUE(writer.wait_for_readers(1, seconds(5)));
+    EXPECT_EQ(publish_transitions(writer, ctx, 1000, 20, 10), 20);
+    EXPECT_TRUE(writer.wait_for_acks(seconds(5)));  // in replay's reader: it takes them
+  }  // the participant's domain closes: the capture file is complete
+  found = count_in_file(pcap, marker);
+  EXPECT_GT(read_file(pcap).size(), 10000u) << "capture " << pcap << " holds almost nothing";
+  EXPECT_EQ(run.stop(), 130);
+  // Replay stored ours (worker 1000) besides everything the run's worker published.
+  const json last = run.status();
+  EXPECT_FALSE(last.is_null());
+  if (!last.is_null()) {
+    EXPECT_EQ(last["transitions_stored"].get<int64_t>(),
+              last["transitions_published"].get<int64_t>() + 200)
+        << last;
+  }
+  return found;
+}
+
+// 4. The payload on the wire: the run id is plaintext in every transition batch of a plain
+//    run (control) and appears nowhere in the capture of a secure one.
+TEST_F(SystemSecure, PayloadOnTheWireIsEncrypted) {
+  const std::string marker = "plaintext-marker-" + std::to_string(::getpid());
+  EXPECT_GE(marker_on_the_wire("wire_plain", secure_domain(3), "", marker), 20);
+  EXPECT_EQ(marker_on_the_wire("wire_secure", secure_domain(4), *dir_, marker), 0);
+}
+
+// Refused before anything starts, naming the file.
+TEST_F(SystemSecure, MissingIdentityFileIsNamed) {
+  dds::ParticipantOptions po = member(secure_domain(5), "nosuchrole");
+  try {
+    dds::Participant p(po);
+    FAIL() << "a participant was created without identity files";
+  } catch (const dds::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find(*dir_ + "/nosuchrole/cert.pem"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace cimarl
