@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -232,7 +233,8 @@ TEST(DdsConfig, SecurityFilesRefusedNamingTheMissingFile) {
     SecurityFiles::in_directory(dir, "replay").check_readable();
     FAIL() << "no error for a missing security directory";
   } catch (const DdsError& e) {
-    EXPECT_THAT(e.what(), HasSubstr(dir + "/ca.pem"));
+    EXPECT_THAT(e.what(),
+                HasSubstr(std::filesystem::path(dir + "/ca.pem").lexically_normal().string()));
     EXPECT_THAT(e.what(), HasSubstr("replay"));
   }
   EXPECT_THROW(SecurityFiles::in_directory("/a<b", "worker"), DdsError);
