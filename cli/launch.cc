@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/flag_checks.h"
+#include "cli/secure_option.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
 #include "common/dds/dds_config.h"
@@ -71,6 +72,7 @@ struct LaunchArgs {
   double restart_window_s = 60;
   double restart_delay_s = 0.5;
   double restart_delay_max_s = 10;
+  std::string secure;  // --secure DIR (absolute after run_launch)
 };
 
 struct Child {
@@ -158,6 +160,10 @@ std::vector<std::string> Launcher::child_argv(const Child& c) const {
   if (!cfg_.dds().config_file().empty()) {
     argv.push_back("--dds-config");
     argv.push_back(cfg_.dds().config_file());
+  }
+  if (!args_.secure.empty()) {  // each child uses its own role's identity
+    argv.push_back("--secure");
+    argv.push_back(args_.secure);
   }
   if (c.role == "worker") {
     argv.push_back("--worker-id");
@@ -457,6 +463,8 @@ int Launcher::run() {
   po.domain_id = cfg_.dds().domain();
   po.config_file = cfg_.dds().config_file();
   po.max_participants = args_.max_participants;
+  po.security_dir = args_.secure;
+  po.security_role = "launcher";
   participant_ = std::make_unique<dds::Participant>(po);
   status_reader_ = std::make_unique<dds::Reader<cimarl_msg_Status>>(*participant_);
   spdlog::info("launch: run {} in {} on domain {} ({}), {} workers, until {} episodes",
@@ -596,9 +604,14 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
         "--restart-delay-max (" + CLI::detail::to_string(a.restart_delay_max_s) +
         ") must be >= --restart-delay (" + CLI::detail::to_string(a.restart_delay_s) + ")");
   }
+  LaunchArgs checked = a;
+  if (!a.secure.empty()) {
+    checked.secure = std::filesystem::absolute(a.secure).string();
+    check_security_dir(checked.secure, {"replay", "learner", "worker", "launcher"});
+  }
   const std::string run_dir =
       std::filesystem::absolute(a.out.empty() ? default_launch_dir(cfg) : a.out).string();
-  Launcher launcher(a, cfg, run_dir);
+  Launcher launcher(checked, cfg, run_dir);
   ctx.exit_code = launcher.run();
 }
 
@@ -662,6 +675,7 @@ void register_launch_command(CLI::App& app, CommandContext& ctx) {
       ->capture_default_str()
       ->check(above(0));
   cmd->add_flag("--no-progress", a->no_progress, "No live progress line");
+  add_secure_option(cmd, a->secure);  // children: their role's identity; launcher: launcher/
   cmd->callback([a, &ctx] { run_launch(*a, ctx); });
 }
 
