@@ -24,15 +24,7 @@ struct ReportArgs {
 };
 
 void run_report(ReportArgs a, CommandContext& ctx) {
-  if (a.eval.episodes < 0) {
-    throw std::invalid_argument("--eval-episodes must be >= 0, got " +
-                                std::to_string(a.eval.episodes));
-  }
-  if (a.eval.render_episodes < 0) {
-    throw std::invalid_argument("--render-episodes must be >= 0, got " +
-                                std::to_string(a.eval.render_episodes));
-  }
-  if (a.seed < 0) throw std::invalid_argument("--seed must be >= 0, got " + std::to_string(a.seed));
+  // Counts and the seed are range-checked by the parser (cli/flag_checks.h).
   a.eval.seed = static_cast<uint64_t>(a.seed);
   const report::RunData run = report::load_run(a.run_dir);
   for (const std::string& n : run.notes) spdlog::warn("report: {}", n);

@@ -13,6 +13,7 @@
 #include "cli/render/episode_trace.h"
 #include "common/files.h"
 #include "learner/policy.h"
+#include "tests/support/cli_dir_test.h"
 #include "tests/support/run_cli.h"
 
 namespace cimarl {
@@ -20,19 +21,7 @@ namespace {
 
 using testing::run_cimarl;
 
-class Render : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = (std::filesystem::temp_directory_path() /
-            ("cimarl_render_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
-               .string();
-    std::filesystem::remove_all(dir_);
-    make_dirs(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string dir_;
-};
+using Render = testing::CliDirTest;
 
 bool is_png(const std::string& path) { return read_file(path).rfind("\x89PNG\r\n\x1a\n", 0) == 0; }
 

@@ -16,6 +16,7 @@
 #include "cli/report/run_evaluation.h"
 #include "cli/report/svg_chart.h"
 #include "common/files.h"
+#include "tests/support/cli_dir_test.h"
 #include "tests/support/run_cli.h"
 
 namespace cimarl {
@@ -24,25 +25,7 @@ namespace {
 using testing::last_line;
 using testing::run_cimarl;
 
-class Report : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = (std::filesystem::temp_directory_path() /
-            ("cimarl_report_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
-               .string();
-    std::filesystem::remove_all(dir_);
-    make_dirs(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
-    make_dirs(std::filesystem::path(path).parent_path().string());
-    write_file_atomic(path, text);
-    return path;
-  }
-  std::string dir_;
-};
+using Report = testing::CliDirTest;
 
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> cells;
@@ -190,7 +173,8 @@ TEST_F(Report, BadRunDirectoriesAndArgumentsAreRefused) {
   write("ok/metrics.csv", "episode,env_steps,return\n10,250,-3.5\n");
   r = run_cimarl("report " + dir_ + "/ok --eval-episodes -1");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find("--eval-episodes must be >= 0, got -1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--eval-episodes: -1 is not allowed, must be >= 0"), std::string::npos)
+      << r.output;
   r = run_cimarl("report " + dir_ + "/ok --out " + dir_ + "/no/such/dir/page.html");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find(dir_ + "/no/such/dir/page.html"), std::string::npos) << r.output;

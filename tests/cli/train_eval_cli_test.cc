@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/files.h"
+#include "tests/support/cli_dir_test.h"
 #include "tests/support/run_cli.h"
 
 namespace cimarl {
@@ -17,24 +18,7 @@ namespace {
 using testing::last_line;
 using testing::run_cimarl;
 
-class TrainEvalCli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = (std::filesystem::temp_directory_path() /
-            ("cimarl_cli_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name()))
-               .string();
-    std::filesystem::remove_all(dir_);
-    make_dirs(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  std::string write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
-    write_file_atomic(path, text);
-    return path;
-  }
-  std::string dir_;
-};
+using TrainEvalCli = testing::CliDirTest;
 
 const std::string kQuick =
     " --set train.batch_size=64 --set train.warmup_transitions=200 --set "
