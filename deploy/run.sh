@@ -14,6 +14,13 @@
 #   CIMARL_BIN (a built cimarl: skips install and build).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+for arg in "$@"; do
+  if [[ $arg == -h || $arg == --help ]]; then
+    sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'
+    echo "cimarl launch options: build/cli/cimarl launch --help"
+    exit 0
+  fi
+done
 
 if [[ -n ${CIMARL_BIN:-} ]]; then
   bin=$CIMARL_BIN
