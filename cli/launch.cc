@@ -317,11 +317,12 @@ nlohmann::json Launcher::combined() const {
   const cimarl_msg_Status* replay = nullptr;
   const cimarl_msg_Status* learner = nullptr;
   double replay_t = -1, learner_t = -1;
-  uint64_t drop[5] = {drops_.count_of(dds::DropReason::kForeignRun),
+  uint64_t drop[6] = {drops_.count_of(dds::DropReason::kForeignRun),
                       drops_.count_of(dds::DropReason::kFingerprintMismatch),
                       drops_.count_of(dds::DropReason::kBadSize),
                       drops_.count_of(dds::DropReason::kNonFinite),
-                      drops_.count_of(dds::DropReason::kBadChecksum)};
+                      drops_.count_of(dds::DropReason::kBadChecksum),
+                      drops_.count_of(dds::DropReason::kOutOfRange)};
   std::map<uint64_t, std::pair<double, const StatusCopy*>> latest_worker;
   for (const auto& [key, s] : statuses_) {
     const cimarl_msg_Status& m = s.msg;
@@ -330,6 +331,7 @@ nlohmann::json Launcher::combined() const {
     drop[2] += m.dropped_bad_size;
     drop[3] += m.dropped_non_finite;
     drop[4] += m.dropped_bad_checksum;
+    drop[5] += m.dropped_out_of_range;
     if (key.role == "worker") {
       env_steps += m.env_steps;
       episodes += m.episodes;
@@ -386,11 +388,9 @@ nlohmann::json Launcher::combined() const {
   j["worker_restarts"] = worker_restarts;
   j["replay_restarts"] = replay_restarts;
   j["learner_restarts"] = learner_restarts;
-  j["dropped"] = {{"foreign_run", drop[0]},
-                  {"fingerprint_mismatch", drop[1]},
-                  {"bad_size", drop[2]},
-                  {"non_finite", drop[3]},
-                  {"bad_checksum", drop[4]}};
+  j["dropped"] = {{"foreign_run", drop[0]},  {"fingerprint_mismatch", drop[1]},
+                  {"bad_size", drop[2]},     {"non_finite", drop[3]},
+                  {"bad_checksum", drop[4]}, {"out_of_range", drop[5]}};
   j["pids"] = pids;
   return j;
 }

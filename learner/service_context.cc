@@ -109,6 +109,7 @@ void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status) {
   status.dropped_bad_size = drops.count_of(DropReason::kBadSize);
   status.dropped_non_finite = drops.count_of(DropReason::kNonFinite);
   status.dropped_bad_checksum = drops.count_of(DropReason::kBadChecksum);
+  status.dropped_out_of_range = drops.count_of(DropReason::kOutOfRange);
 }
 
 StatusPublisher::StatusPublisher(const ServiceContext& ctx, const dds::Participant& participant,

@@ -23,6 +23,8 @@ const char* drop_reason_name(DropReason reason) {
       return "non_finite";
     case DropReason::kBadChecksum:
       return "bad_checksum";
+    case DropReason::kOutOfRange:
+      return "out_of_range";
   }
   return "unknown";
 }
@@ -87,7 +89,18 @@ DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& se
       r != DropReason::kNone) {
     return r;
   }
-  return validate_block(msg.transitions, expected);
+  if (const DropReason r = validate_block(msg.transitions, expected); r != DropReason::kNone) {
+    return r;
+  }
+  const cimarl_msg_TransitionBlock& b = msg.transitions;
+  for (uint32_t i = 0; i < b.actions._length; ++i) {
+    const float a = b.actions._buffer[i];
+    if (a < -kActionRangeSlack || a > 1.0f + kActionRangeSlack) return DropReason::kOutOfRange;
+  }
+  for (uint32_t i = 0; i < b.terminal._length; ++i) {
+    if (b.terminal._buffer[i] > 1) return DropReason::kOutOfRange;
+  }
+  return DropReason::kNone;
 }
 
 DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self) {
@@ -96,6 +109,9 @@ DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self
     return r;
   }
   if (msg.batch_size == 0 || msg.n_batches == 0) return DropReason::kBadSize;
+  if (msg.batch_size > kMaxRequestBatchSize || msg.n_batches > kMaxRequestBatches) {
+    return DropReason::kOutOfRange;
+  }
   return DropReason::kNone;
 }
 
@@ -162,7 +178,7 @@ uint64_t DropCounter::foreign() const {
 
 uint64_t DropCounter::malformed() const {
   return count_of(DropReason::kBadSize) + count_of(DropReason::kNonFinite) +
-         count_of(DropReason::kBadChecksum);
+         count_of(DropReason::kBadChecksum) + count_of(DropReason::kOutOfRange);
 }
 
 uint64_t SequenceTracker::observe(uint32_t worker_id, uint64_t sequence_number) {

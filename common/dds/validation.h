@@ -21,8 +21,19 @@ enum class DropReason {
   kBadSize,              // declared sizes differ from the experiment or the sequence lengths
   kNonFinite,            // a NaN or infinity in a float field
   kBadChecksum,          // PolicyWeights.checksum is not crc32c of the params
+  kOutOfRange,           // a value no honest sender makes: an action outside [0, 1], a
+                         // terminal flag other than 0 or 1, a request larger than the limits
 };
-constexpr size_t kDropReasonCount = 6;
+constexpr size_t kDropReasonCount = 7;
+
+// Limits of one SampleRequest (the learner asks for prefetch_batches rounds of one batch per
+// agent, batch_size transitions each; these are far above any config and bound the work one
+// request can order from replay).
+constexpr uint32_t kMaxRequestBatchSize = 65536;
+constexpr uint32_t kMaxRequestBatches = 1024;
+// Actions are probability vectors (Gumbel-softmax samples or one-hot), so each entry lies in
+// [0, 1]; this much rounding is allowed either side.
+constexpr float kActionRangeSlack = 1e-3f;
 
 const char* drop_reason_name(DropReason reason);  // "foreign_run", "bad_size", ...
 // foreign_run and fingerprint_mismatch count as "foreign", the rest as "malformed".
@@ -53,8 +64,10 @@ DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIde
 // Shape equal to `expected`, lengths = products of the declared sizes, floats finite.
 DropReason validate_block(const cimarl_msg_TransitionBlock& block, const TransitionShape& expected);
 
+// validate_block, and the values in range: actions in [0, 1], terminal flags 0 or 1.
 DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
                     const TransitionShape& expected);
+// Positive sizes, within kMaxRequestBatchSize and kMaxRequestBatches.
 DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self);
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
                     const TransitionShape& expected);

@@ -24,7 +24,11 @@ TransitionArrays make_transitions(uint32_t count, float base) {
   TransitionArrays arrays;
   arrays.resize(kSpread, count);
   for (size_t i = 0; i < arrays.obs.size(); ++i) arrays.obs[i] = base + 0.25f * i;
-  for (size_t i = 0; i < arrays.actions.size(); ++i) arrays.actions[i] = -base - 0.5f * i;
+  // Actions are probability vectors: distinct values in [0, 1] (validation refuses others).
+  for (size_t i = 0; i < arrays.actions.size(); ++i) {
+    arrays.actions[i] =
+        static_cast<float>((i * 37 + static_cast<size_t>(base * 10)) % 101) / 100.0f;
+  }
   for (size_t i = 0; i < arrays.rewards.size(); ++i) arrays.rewards[i] = base * 0.001f * i;
   for (size_t i = 0; i < arrays.next_obs.size(); ++i) arrays.next_obs[i] = base - 0.125f * i;
   for (size_t i = 0; i < arrays.terminal.size(); ++i) arrays.terminal[i] = i % 7 == 0;

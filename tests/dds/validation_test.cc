@@ -88,6 +88,43 @@ TEST(DdsValidation, SampleRequestNeedsPositiveSizes) {
   EXPECT_EQ(validate(request, kSelf), DropReason::kNone);
   request.batch_size = 0;
   EXPECT_EQ(validate(request, kSelf), DropReason::kBadSize);
+  request.batch_size = kMaxRequestBatchSize;
+  request.n_batches = kMaxRequestBatches;
+  EXPECT_EQ(validate(request, kSelf), DropReason::kNone);
+  request.batch_size = kMaxRequestBatchSize + 1;
+  EXPECT_EQ(validate(request, kSelf), DropReason::kOutOfRange);
+  request.batch_size = 256;
+  request.n_batches = kMaxRequestBatches + 1;
+  EXPECT_EQ(validate(request, kSelf), DropReason::kOutOfRange);
+}
+
+// What no honest worker sends: an action outside [0, 1] (actions are probability vectors),
+// a terminal flag other than 0 or 1. Counted as malformed.
+TEST(DdsValidation, TransitionValuesOutOfRangeDropped) {
+  {
+    BatchFixture f;
+    std::fill(f.arrays.actions.begin(), f.arrays.actions.end(), 1.0f);
+    f.arrays.actions[0] = 0.0f;
+    f.msg.transitions = borrow_block(f.arrays);
+    EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNone);
+  }
+  for (const float bad : {-0.01f, 1.01f, 1e30f}) {
+    BatchFixture f;
+    f.arrays.actions[3] = bad;
+    f.msg.transitions = borrow_block(f.arrays);
+    EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange) << bad;
+  }
+  {
+    BatchFixture f;
+    f.arrays.terminal[2] = 2;
+    f.msg.transitions = borrow_block(f.arrays);
+    EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange);
+  }
+  DropCounter drops("test");
+  drops.count(DropReason::kOutOfRange, "detail");
+  EXPECT_EQ(drops.malformed(), 1u);
+  EXPECT_EQ(drops.foreign(), 0u);
+  EXPECT_STREQ(drop_reason_name(DropReason::kOutOfRange), "out_of_range");
 }
 
 TEST(DdsValidation, DropCounterCountsByReason) {
