@@ -26,6 +26,7 @@ namespace {
 using nlohmann::json;
 using std::chrono::seconds;
 using system_testing::last_json_line;
+using system_testing::launch_argv;
 using system_testing::LaunchProcess;
 using system_testing::read_json_file;
 using system_testing::temp_dir;
@@ -49,25 +50,8 @@ TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
       "train.batch_size=128",       "train.warmup_transitions=500",
       "replay.snapshot_period_s=1", "dds.checkpoint_period_s=1",
       "dds.status_period_ms=100",   "train.checkpoint_every_episodes=100000"};
-  std::vector<std::string> args = {
-      CIMARL_BINARY,
-      "launch",
-      std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt",
-      "--workers",
-      "2",
-      "--out",
-      run,
-      "--episodes",
-      "10000000",
-      "--domain",
-      std::to_string(test_domain(2)),
-      "--eval-episodes",
-      "50",
-      "--grace",
-      "5",
-      "--max-participants",
-      "8",
-      "--no-progress"};
+  std::vector<std::string> args =
+      launch_argv(run, test_domain(2), 2, {"--episodes", "10000000", "--eval-episodes", "50"});
   for (const auto& s : sets) {
     args.push_back("--set");
     args.push_back(s);
@@ -187,29 +171,10 @@ TEST(SystemLaunch, GivesUpOnALearnerThatCannotStart) {
   const std::string run = temp_dir("launch_giveup");
   make_dirs(checkpoint_dir(run));
   write_file_atomic(checkpoint_path(run, 100), "not a checkpoint");
-  std::vector<std::string> args = {
-      CIMARL_BINARY,
-      "launch",
-      std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt",
-      "--workers",
-      "1",
-      "--out",
-      run,
-      "--domain",
-      std::to_string(test_domain(5)),
-      "--max-participants",
-      "8",
-      "--no-progress",
-      "--grace",
-      "5",
-      "--max-restarts",
-      "2",
-      "--restart-window",
-      "600",
-      "--restart-delay",
-      "0.1",
-      "--restart-delay-max",
-      "0.4"};
+  const std::vector<std::string> args =
+      launch_argv(run, test_domain(5), 1,
+                  {"--max-restarts", "2", "--restart-window", "600", "--restart-delay", "0.1",
+                   "--restart-delay-max", "0.4"});
   LaunchProcess launch(args, run + "/launch.out");
   // Three starts, 0.1 s + 0.2 s apart, then the stop: seconds; the bound is for a loaded host.
   const int code = launch.wait_exit(seconds(120));

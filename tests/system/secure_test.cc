@@ -32,6 +32,7 @@ using nlohmann::json;
 using std::chrono::milliseconds;
 using std::chrono::seconds;
 using system_testing::last_json_line;
+using system_testing::launch_argv;
 using system_testing::LaunchProcess;
 using system_testing::temp_dir;
 using system_testing::wait_until;
@@ -46,31 +47,10 @@ class LaunchedRun {
   LaunchedRun(const std::string& name, int domain, const std::string& secure_dir,
               const std::string& run_id = "")
       : dir_(temp_dir("secure_" + name)), domain_(domain) {
-    std::vector<std::string> args = {
-        CIMARL_BINARY,
-        "launch",
-        std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt",
-        "--workers",
-        "1",
-        "--out",
-        dir_,
-        "--episodes",
-        "10000000",
-        "--domain",
-        std::to_string(domain),
-        "--eval-episodes",
-        "10",
-        "--grace",
-        "5",
-        "--max-participants",
-        "8",
-        "--no-progress",
-        "--set",
-        "train.batch_size=128",
-        "--set",
-        "train.warmup_transitions=500",
-        "--set",
-        "dds.status_period_ms=100"};
+    std::vector<std::string> args = launch_argv(
+        dir_, domain, 1,
+        {"--episodes", "10000000", "--eval-episodes", "10", "--set", "train.batch_size=128",
+         "--set", "train.warmup_transitions=500", "--set", "dds.status_period_ms=100"});
     if (!secure_dir.empty()) {
       args.push_back("--secure");
       args.push_back(secure_dir);

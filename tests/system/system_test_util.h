@@ -106,6 +106,29 @@ class LaunchProcess {
   bool exited_ = false;
 };
 
+// The argv of a test's `cimarl launch` of configs/maddpg_simple_spread.pbtxt: `workers` workers
+// into `out` on `domain`, at most 8 participants, no progress line, 5 s grace; then `extra`.
+inline std::vector<std::string> launch_argv(const std::string& out, int domain, int workers,
+                                            const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {
+      CIMARL_BINARY,
+      "launch",
+      std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt",
+      "--workers",
+      std::to_string(workers),
+      "--out",
+      out,
+      "--domain",
+      std::to_string(domain),
+      "--max-participants",
+      "8",
+      "--no-progress",
+      "--grace",
+      "5"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
 inline nlohmann::json read_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) return nullptr;
