@@ -62,6 +62,8 @@ struct SnapshotHeader {
   uint32_t header_crc;  // over the fields above
 };
 
+static_assert(sizeof(SnapshotHeader) == ReplayBuffer::kHeaderBytes);
+
 }  // namespace
 
 std::string ReplayBuffer::serialize() const {
@@ -92,7 +94,8 @@ std::string ReplayBuffer::serialize_header() const {
   return std::string(reinterpret_cast<const char*>(&h), sizeof(h));
 }
 
-void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) {
+ReplayBuffer::HeaderInfo ReplayBuffer::read_header(std::string_view bytes,
+                                                   const std::string& origin) {
   SnapshotHeader h{};
   if (bytes.size() < sizeof(h)) {
     throw std::runtime_error(origin + ": replay snapshot truncated (" +
@@ -104,11 +107,17 @@ void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) 
   if (h.header_crc != crc32c(&h, offsetof(SnapshotHeader, header_crc))) {
     throw std::runtime_error(origin + ": replay snapshot header corrupted (checksum mismatch)");
   }
-  const TransitionLayout stored{h.n_agents, h.obs_dim, h.act_dim};
+  return {{h.n_agents, h.obs_dim, h.act_dim}, h.capacity, h.size, h.next, h.total_added, h.crc};
+}
+
+void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) {
+  const HeaderInfo h = read_header(bytes, origin);
+  const TransitionLayout& stored = h.layout;
   if (stored != layout_) {
     throw std::runtime_error(origin + ": replay snapshot layout (agents " +
-                             std::to_string(h.n_agents) + ", obs " + std::to_string(h.obs_dim) +
-                             ", act " + std::to_string(h.act_dim) + ") differs from this run's");
+                             std::to_string(stored.n_agents) + ", obs " +
+                             std::to_string(stored.obs_dim) + ", act " +
+                             std::to_string(stored.act_dim) + ") differs from this run's");
   }
   if (h.size < 0 || h.size > capacity_ || h.size > h.capacity || h.next < 0 ||
       h.next >= std::max<int64_t>(h.capacity, 1)) {
@@ -116,15 +125,15 @@ void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) 
                              std::to_string(capacity_));
   }
   const size_t body = static_cast<size_t>(h.size) * width_ * sizeof(float);
-  if (bytes.size() != sizeof(h) + body) {
+  if (bytes.size() != kHeaderBytes + body) {
     throw std::runtime_error(origin + ": replay snapshot truncated or padded (" +
                              std::to_string(bytes.size()) + " bytes, expected " +
-                             std::to_string(sizeof(h) + body) + ")");
+                             std::to_string(kHeaderBytes + body) + ")");
   }
-  if (crc32c(bytes.data() + sizeof(h), body) != h.crc) {
+  if (crc32c(bytes.data() + kHeaderBytes, body) != h.rows_crc) {
     throw std::runtime_error(origin + ": replay snapshot corrupted (checksum mismatch)");
   }
-  std::memcpy(data_.get(), bytes.data() + sizeof(h), body);
+  std::memcpy(data_.get(), bytes.data() + kHeaderBytes, body);
   size_ = h.size;
   // A snapshot from a buffer of another capacity restarts the ring after its rows.
   next_ = (h.capacity == capacity_) ? h.next : (size_ % capacity_);

@@ -60,6 +60,17 @@ class ReplayBuffer {
   std::string_view serialized_rows() const;
   void restore(const std::string& bytes, const std::string& origin);
 
+  // What a serialize() header says, read from the first bytes of a snapshot (the rows need
+  // not be there); throws std::runtime_error naming `origin` if the header is short, not a
+  // replay snapshot or fails its checksum.
+  struct HeaderInfo {
+    TransitionLayout layout;
+    int64_t capacity, size, next, total_added;
+    uint32_t rows_crc;
+  };
+  static constexpr size_t kHeaderBytes = 64;
+  static HeaderInfo read_header(std::string_view bytes, const std::string& origin);
+
  private:
   TransitionLayout layout_;
   int width_;

@@ -56,37 +56,47 @@ std::string ReplayService::snapshot_path() const {
   return options_.run_dir + "/replay_service.snapshot";
 }
 
+ReplaySnapshotState read_replay_snapshot_state(const std::string& bytes,
+                                               const std::string& origin) {
+  if (bytes.size() < 12 || std::memcmp(bytes.data(), kSnapshotMagic, 8) != 0) {
+    throw std::runtime_error(origin + ": not a replay service snapshot");
+  }
+  uint32_t state_len;
+  std::memcpy(&state_len, bytes.data() + 8, 4);
+  if (12 + static_cast<size_t>(state_len) + 4 > bytes.size()) {
+    throw std::runtime_error(origin + ": replay service snapshot truncated");
+  }
+  const std::string state = bytes.substr(12, state_len);
+  uint32_t crc;
+  std::memcpy(&crc, bytes.data() + 12 + state_len, 4);
+  if (crc != crc32c(state.data(), state.size())) {
+    throw std::runtime_error(origin + ": replay service state corrupted (checksum mismatch)");
+  }
+  ReplaySnapshotState out;
+  size_t at = 0;
+  out.gaps = get_u64(state, at, origin);
+  out.repeats = get_u64(state, at, origin);
+  out.restarts = get_u64(state, at, origin);
+  const uint64_t workers = get_u64(state, at, origin);
+  for (uint64_t i = 0; i < workers; ++i) {
+    const uint64_t id = get_u64(state, at, origin);
+    out.next_expected[static_cast<uint32_t>(id)] = get_u64(state, at, origin);
+  }
+  out.buffer_offset = 12 + state_len + 4;
+  out.buffer = ReplayBuffer::read_header(std::string_view(bytes).substr(out.buffer_offset), origin);
+  return out;
+}
+
 void ReplayService::restore_snapshot() {
   const std::string path = snapshot_path();
   if (!std::filesystem::exists(path)) return;
   try {
     const std::string bytes = read_file(path);
-    if (bytes.size() < 12 || std::memcmp(bytes.data(), kSnapshotMagic, 8) != 0) {
-      throw std::runtime_error(path + ": not a replay service snapshot");
-    }
-    uint32_t state_len;
-    std::memcpy(&state_len, bytes.data() + 8, 4);
-    if (12 + static_cast<size_t>(state_len) + 4 > bytes.size()) {
-      throw std::runtime_error(path + ": replay service snapshot truncated");
-    }
-    const std::string state = bytes.substr(12, state_len);
-    uint32_t crc;
-    std::memcpy(&crc, bytes.data() + 12 + state_len, 4);
-    if (crc != crc32c(state.data(), state.size())) {
-      throw std::runtime_error(path + ": replay service state corrupted (checksum mismatch)");
-    }
-    size_t at = 0;
-    const uint64_t gaps = get_u64(state, at, path), repeats = get_u64(state, at, path),
-                   restarts = get_u64(state, at, path), workers = get_u64(state, at, path);
-    std::unordered_map<uint32_t, uint64_t> next_expected;
-    for (uint64_t i = 0; i < workers; ++i) {
-      const uint64_t id = get_u64(state, at, path);
-      next_expected[static_cast<uint32_t>(id)] = get_u64(state, at, path);
-    }
+    ReplaySnapshotState st = read_replay_snapshot_state(bytes, path);
     ReplayBuffer restored(ctx_.layout, ctx_.cfg.train().replay_capacity());
-    restored.restore(bytes.substr(12 + state_len + 4), path);  // verifies its own checksum
+    restored.restore(bytes.substr(st.buffer_offset), path);  // verifies its own checksum
     buffer_ = std::move(restored);
-    sequences_.restore(std::move(next_expected), gaps, repeats, restarts);
+    sequences_.restore(std::move(st.next_expected), st.gaps, st.repeats, st.restarts);
     transitions_restored_ = static_cast<uint64_t>(buffer_.total_added());
     // Rounds the old process allowed are not granted again: the learner has had them.
     batches_credit_offset_ = batches_allowed();

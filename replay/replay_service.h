@@ -9,6 +9,7 @@
 #include <deque>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "common/dds/endpoint.h"
@@ -37,6 +38,18 @@ struct ReplayCounters {
   uint64_t insert_budget = 0;
   uint64_t snapshots = 0;
 };
+
+// What <run>/replay_service.snapshot holds besides the rows: the sequence tracker's state
+// and the buffer's header (ReplayBuffer::read_header). `bytes` may stop after that header
+// (the first few KB of the file are enough). Throws std::runtime_error naming `origin` when
+// the file is not a snapshot, is truncated before the header or fails a checksum.
+struct ReplaySnapshotState {
+  uint64_t gaps = 0, repeats = 0, restarts = 0;
+  std::unordered_map<uint32_t, uint64_t> next_expected;  // per worker id
+  size_t buffer_offset = 0;                              // where the ReplayBuffer's bytes start
+  ReplayBuffer::HeaderInfo buffer{};
+};
+ReplaySnapshotState read_replay_snapshot_state(const std::string& bytes, const std::string& origin);
 
 class ReplayService {
  public:

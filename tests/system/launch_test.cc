@@ -16,8 +16,7 @@
 
 #include "common/files.h"
 #include "learner/checkpoint.h"
-#include "learner/service_context.h"
-#include "replay/replay_buffer.h"
+#include "replay/replay_service.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {
@@ -33,14 +32,9 @@ using system_testing::temp_dir;
 using system_testing::test_domain;
 using system_testing::wait_until;
 
-// The transitions a replay_service.snapshot holds (the ReplayBuffer after its own header).
-int64_t snapshot_total_added(const std::string& path, const ServiceContext& ctx) {
-  const std::string bytes = read_file(path);
-  uint32_t state_len = 0;
-  std::memcpy(&state_len, bytes.data() + 8, 4);
-  ReplayBuffer buffer(ctx.layout, ctx.cfg.train().replay_capacity());
-  buffer.restore(bytes.substr(12 + state_len + 4), path);
-  return buffer.total_added();
+// The transitions a replay_service.snapshot holds (its buffer's header).
+int64_t snapshot_total_added(const std::string& path) {
+  return read_replay_snapshot_state(read_file(path), path).buffer.total_added;
 }
 
 TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
@@ -83,17 +77,12 @@ TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
 
   // 2. Replay dies: the learner waits (does not crash), replay restarts from its snapshot.
   {
-    config::ExperimentConfig cfg;
-    cfg.set_algorithm("maddpg");
-    cfg.set_scenario("simple_spread");
-    cfg.mutable_dds()->set_run_id("probe");
-    const ServiceContext ctx = make_service_context(cfg);
     const json children = read_json_file(run + "/children.json");
     const pid_t replay = children["replay"].get<pid_t>();
     const pid_t learner = children["learner"].get<pid_t>();
     ASSERT_EQ(kill(replay, SIGKILL), 0);
     // Nothing writes the snapshot now: it is what the restart will restore.
-    const int64_t in_snapshot = snapshot_total_added(run + "/replay_service.snapshot", ctx);
+    const int64_t in_snapshot = snapshot_total_added(run + "/replay_service.snapshot");
     EXPECT_GT(in_snapshot, 0);
     EXPECT_TRUE(wait_until([&] { return counter("replay_restarts") == 1; }, seconds(10)))
         << status();

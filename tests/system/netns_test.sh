@@ -27,15 +27,8 @@ veth_b=cvb$tag
 addr_a=10.231.0.1
 addr_b=10.231.0.2
 # A test domain claimed as tests/support/test_domains.h does: a lock held while this runs.
-lock_dir=/tmp/cimarl-test-domains
-mkdir -p "$lock_dir" && chmod 1777 "$lock_dir" 2>/dev/null
-domain=
-for i in $(seq 0 179); do
-  d=$((20 + (tag + i) % 180))
-  exec 9>>"$lock_dir/$d.lock" 2>/dev/null || continue
-  if flock -n 9; then domain=$d; break; fi
-  exec 9>&-
-done
+. "$(dirname "$0")/../support/claim_domain.sh"
+claim_domain "$tag"
 [ -n "$domain" ] || { echo "FAIL: no free test domain in 20..199"; exit 1; }
 run_id=netns-$tag
 tmp=$(mktemp -d /tmp/cimarl_netns_XXXXXX)
