@@ -8,12 +8,12 @@
 #include <spdlog/spdlog.h>
 
 #include "common/random.h"
+#include "common/random_streams.h"
 #include "sim/env.h"
 
 namespace cimarl {
 namespace {
 
-constexpr uint64_t kWorkerStream = 0x4001;  // as the single-process trainer's rollout
 constexpr size_t kRecentEpisodes = 100;
 
 double mean(const std::vector<double>& v) {
@@ -34,12 +34,11 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
       drops_("worker " + std::to_string(options.worker_id)) {
   sim::EnvOptions eo = sim::env_options(ctx_.cfg);
   // Worker 0's first incarnation draws the episodes of the single-process trainer.
-  eo.stream_base = 1000ull * options_.worker_id + 1000000ull * options_.incarnation;
+  eo.stream_base = streams::env_base(options_.worker_id, options_.incarnation);
   PolicyShape ps{ctx_.layout.n_agents, ctx_.layout.obs_dim, ctx_.layout.act_dim,
                  ctx_.cfg.network().hidden(), ctx_.cfg.network().layers()};
   ps.action_mode = action_mode_for(ctx_.cfg.algorithm());  // maac: one-hot categorical actions
-  const uint64_t stream =
-      kWorkerStream + 0x10000ull * options_.worker_id + 0x1000000ull * options_.incarnation;
+  const uint64_t stream = streams::rollout(options_.worker_id, options_.incarnation);
   worker_ =
       std::make_unique<RolloutWorker>(sim::make_env(eo), ps, ctx_.cfg.train().gumbel_temperature(),
                                       Rng::derive(ctx_.cfg.seed(), stream), eo.threads);

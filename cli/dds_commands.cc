@@ -23,6 +23,7 @@
 #include "common/dds/dds_config.h"
 #include "common/dds/participant.h"
 #include "common/files.h"
+#include "common/random_streams.h"
 #include "learner/learner_service.h"
 #include "learner/service_context.h"
 #include "replay/replay_service.h"
@@ -126,11 +127,11 @@ void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
   if (role == Role::kWorker) {
     cmd->add_option("--worker-id", a.worker_id, "This worker's id (the same after a restart)")
         ->capture_default_str()
-        ->check(in_range(0, UINT32_MAX));
+        ->check(in_range(0, static_cast<int64_t>(streams::kMaxWorkerId)));
     cmd->add_option("--incarnation", a.incarnation,
                     "Restart count of this worker (other episodes after a restart)")
         ->capture_default_str()
-        ->check(at_least(0));
+        ->check(in_range(0, static_cast<int64_t>(streams::kMaxIncarnation)));
     cmd->add_option("--out", a.out,
                     "Run directory: TensorBoard events go to tb/worker<id>/ (default: none)");
   } else {

@@ -7,6 +7,8 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include "common/random_streams.h"
+
 namespace cimarl {
 namespace {
 
@@ -157,6 +159,8 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
           "must be >= 0");
   const auto& r = cfg.rollout();
   require(r.envs() > 0, origin, "rollout.envs", r.envs(), "must be > 0");
+  require(r.envs() <= static_cast<int64_t>(streams::kMaxEnvsPerWorker), origin, "rollout.envs",
+          r.envs(), "must be <= 4096 (a worker's environment streams, common/random_streams.h)");
   require(r.threads() > 0 && r.threads() <= r.envs(), origin, "rollout.threads", r.threads(),
           "must be in [1, rollout.envs]");
   const auto& d = cfg.dds();

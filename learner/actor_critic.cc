@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "common/random_streams.h"
 #include "learner/maac.h"
 #include "learner/nn/functions.h"
 #include "learner/state_io.h"
@@ -51,10 +52,10 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
   critic_net_ = nn::Mlp(mlp(critic_in_, hidden, layers, 1));
 
   const uint64_t seed = cfg.seed();
-  Rng init = Rng::derive(seed, 0x1001);
+  Rng init = Rng::derive(seed, streams::kActorInit);
   // Intrinsic critics draw from their own stream, so that actors and extrinsic critics
   // start the same with or without curiosity (CIMADDPG with beta 0 is then MADDPG).
-  Rng init_in = Rng::derive(seed, 0x1002);
+  Rng init_in = Rng::derive(seed, streams::kIntrinsicInit);
   actors_ = ActorSet(PolicyShape{n, o, a, hidden, layers}, cfg.train().actor_lr(), init);
 
   nn::AdamOptions critic_opt;
@@ -72,7 +73,7 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
       c->grad.assign(cp, 0.0f);
       c->adam = nn::Adam(cp, critic_opt);
     }
-    ag.rng = Rng::derive(seed, 0x2000 + i);
+    ag.rng = Rng::derive(seed, streams::agent(static_cast<uint64_t>(i)));
     ag.critic_input.resize(critic_in_, batch_);
     ag.next_input.resize(critic_in_, batch_);
     ag.obs.resize(o, batch_);
@@ -91,7 +92,7 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
     ag.target_critic_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
   }
   if (curious) {
-    Rng rnd_init = Rng::derive(seed, 0x3001);
+    Rng rnd_init = Rng::derive(seed, streams::kRndInit);
     curiosity_ = std::make_unique<Curiosity>(cfg.curiosity(), layout, batch_, rnd_init);
   }
   pool_ = std::make_unique<ThreadPool>(std::min(cfg.train().threads(), n));

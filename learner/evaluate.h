@@ -7,14 +7,15 @@
 #include <vector>
 
 #include "common/proto/config.pb.h"
+#include "common/random_streams.h"
 #include "learner/nn/mlp.h"
 #include "sim/env.h"
 
 namespace cimarl {
 
 // Env k of an evaluation draws its episodes from stream kEvalStreamBase + k of the seed, far
-// from every training stream.
-inline constexpr uint64_t kEvalStreamBase = 1ull << 48;
+// from every training stream (common/random_streams.h).
+inline constexpr uint64_t kEvalStreamBase = streams::kEvalBase;
 
 struct MetricStat {
   std::string name;  // one of the scenario's metric names

@@ -5,6 +5,7 @@
 #include <functional>
 #include <stdexcept>
 
+#include "common/random_streams.h"
 #include "learner/curiosity.h"
 #include "learner/nn/functions.h"
 #include "learner/state_io.h"
@@ -420,7 +421,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
 
   PolicyShape ps{n, o, a, cfg.network().hidden(), cfg.network().layers(), ActionMode::kCategorical};
   const uint64_t seed = cfg.seed();
-  Rng init = Rng::derive(seed, 0x1001);
+  Rng init = Rng::derive(seed, streams::kActorInit);
   actors_ = ActorSet(ps, actor_lr, init);
   critic_params_.assign(critic_.num_params(), 0.0f);
   critic_.init(critic_params_.data(), init);
@@ -438,7 +439,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
   agents_.resize(n);
   for (int i = 0; i < n; ++i) {
     Agent& ag = agents_[i];
-    ag.rng = Rng::derive(seed, 0x2000 + i);
+    ag.rng = Rng::derive(seed, streams::agent(static_cast<uint64_t>(i)));
     ag.obs.resize(o, batch_);
     ag.next_obs.resize(o, batch_);
     ag.act.resize(a, batch_);
@@ -460,7 +461,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
     dual_critic_ = cfg.curiosity().dual_critic();
     beta_ = cfg.curiosity().beta();
     // Own streams: actors and Q_ex start as MAAC's with the same seed.
-    Rng init_in = Rng::derive(seed, 0x1002);
+    Rng init_in = Rng::derive(seed, streams::kIntrinsicInit);
     if (dual_critic_) {
       critic_in_params_.assign(critic_.num_params(), 0.0f);
       critic_.init(critic_in_params_.data(), init_in);
@@ -470,7 +471,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
       target_y_in_.assign(static_cast<size_t>(n) * batch_, 0.0f);
       for (Agent& ag : agents_) ag.q_total.resize(a, batch_);
     }
-    Rng rnd_init = Rng::derive(seed, 0x3001);
+    Rng rnd_init = Rng::derive(seed, streams::kRndInit);
     curiosity_ = std::make_unique<Curiosity>(cfg.curiosity(), layout, batch_, rnd_init);
   }
   pool_ = std::make_unique<ThreadPool>(std::min(t.threads(), n));

@@ -5,14 +5,11 @@
 #include <spdlog/spdlog.h>
 
 #include "common/random.h"
+#include "common/random_streams.h"
 #include "learner/evaluate.h"
 
 namespace cimarl {
-namespace {
-
-constexpr uint64_t kPeriodicEvalStream = 0x6001;
-
-}  // namespace
+namespace {}  // namespace
 
 PeriodicEval::PeriodicEval(const config::ExperimentConfig& cfg,
                            const std::vector<std::string>& metric_names, sim::MakeEnvFn make_env)
@@ -27,7 +24,7 @@ PeriodicEval::PeriodicEval(const config::ExperimentConfig& cfg,
 }
 
 uint64_t PeriodicEval::seed_of(const config::ExperimentConfig& cfg) {
-  return Rng::derive(cfg.seed(), kPeriodicEvalStream).next_u64();
+  return Rng::derive(cfg.seed(), streams::kPeriodicEval).next_u64();
 }
 
 void PeriodicEval::resume_at(int64_t episodes) {

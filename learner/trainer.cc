@@ -9,6 +9,7 @@
 
 #include "common/config.h"
 #include "common/files.h"
+#include "common/random_streams.h"
 #include "common/tensorboard/tags.h"
 #include "learner/checkpoint.h"
 #include "learner/state_io.h"
@@ -16,7 +17,6 @@
 namespace cimarl {
 namespace {
 
-constexpr uint64_t kWorkerStream = 0x4001, kSampleStream = 0x5001;
 constexpr int kKeepCheckpoints = 3;
 
 std::string replay_snapshot_path(const std::string& run_dir) {
@@ -88,12 +88,12 @@ void Trainer::init(const config::ExperimentConfig& cfg) {
                  cfg.network().layers()};
   ps.action_mode = action_mode_for(cfg.algorithm());  // maac: one-hot categorical actions
   worker_ = std::make_unique<RolloutWorker>(std::move(env), ps, cfg.train().gumbel_temperature(),
-                                            Rng::derive(cfg.seed(), kWorkerStream),
+                                            Rng::derive(cfg.seed(), streams::rollout(0, 0)),
                                             cfg.rollout().threads());
   algorithm_ = make_algorithm(cfg, layout);
   worker_->set_policy(algorithm_->policy().block(), algorithm_->policy().version());
   replay_ = std::make_unique<ReplayBuffer>(layout, cfg.train().replay_capacity());
-  sample_rng_ = Rng::derive(cfg.seed(), kSampleStream);
+  sample_rng_ = Rng::derive(cfg.seed(), streams::kTrainerSample);
   warmup_ = cfg.train().warmup_transitions() >= 0
                 ? cfg.train().warmup_transitions()
                 : static_cast<int64_t>(cfg.train().batch_size()) * spec.episode_length;

@@ -11,11 +11,11 @@
 
 #include "common/checksum.h"
 #include "common/files.h"
+#include "common/random_streams.h"
 
 namespace cimarl {
 namespace {
 
-constexpr uint64_t kReplaySampleStream = 0x5101;
 constexpr char kSnapshotMagic[8] = {'C', 'I', 'M', 'R', 'S', 'V', 'C', '1'};
 constexpr uint32_t kMaxRequestBatchSize = 1u << 16;
 constexpr uint32_t kMaxRequestBatches = 1024;
@@ -43,7 +43,7 @@ ReplayService::ReplayService(const ServiceContext& ctx, const dds::Participant& 
       status_(ctx, participant, "replay", options_.instance_id),
       waitset_(participant),
       buffer_(ctx.layout, ctx.cfg.train().replay_capacity()),
-      sample_rng_(Rng::derive(ctx.cfg.seed(), kReplaySampleStream)) {
+      sample_rng_(Rng::derive(ctx.cfg.seed(), streams::kReplaySample)) {
   waitset_.attach(transitions_reader_);
   waitset_.attach(requests_reader_);
   if (options_.restore && !options_.run_dir.empty()) restore_snapshot();
