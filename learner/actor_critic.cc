@@ -285,23 +285,4 @@ void ActorCritic::load(const proto::LearnerState& in) {
   refresh_metrics();
 }
 
-std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
-                                          const TransitionLayout& layout) {
-  const std::string& a = cfg.algorithm();
-  if (a == "ddpg" || a == "maddpg" || a == "cimaddpg") {
-    return std::make_unique<ActorCritic>(cfg, layout);
-  }
-  if (a == "maac" || a == "cimaac") return std::make_unique<Maac>(cfg, layout);
-  throw std::invalid_argument("unknown algorithm '" + a +
-                              "' (known: ddpg, maddpg, cimaddpg, maac, cimaac)");
-}
-
-int batches_per_round(const config::ExperimentConfig& cfg, const TransitionLayout& layout) {
-  const std::string& a = cfg.algorithm();
-  if (a == "ddpg" || a == "maddpg" || a == "cimaddpg") return layout.n_agents;  // one per agent
-  if (a == "maac") return 1;  // one batch for all agents
-  throw std::invalid_argument("unknown algorithm '" + a +
-                              "' (known: ddpg, maddpg, cimaddpg, maac)");
-}
-
 }  // namespace cimarl

@@ -46,12 +46,9 @@ class Algorithm {
   virtual void load(const proto::LearnerState& in) = 0;
 };
 
-// Makes the algorithm cfg.algorithm() for the given transition layout.
+// Makes the algorithm cfg.algorithm() for the given transition layout (algorithm_factory.cc;
+// the names and what other roles know of each: learner/algorithm_info.h).
 std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
                                           const TransitionLayout& layout);
-
-// What make_algorithm(cfg, layout)->batches_per_round() returns, without building the
-// networks (the replay service sizes its rate limiter with it).
-int batches_per_round(const config::ExperimentConfig& cfg, const TransitionLayout& layout);
 
 }  // namespace cimarl

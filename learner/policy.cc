@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "learner/algorithm_info.h"
 #include "learner/nn/functions.h"
 
 namespace cimarl {
@@ -23,8 +24,8 @@ int slice_size(int batch, int slices) {
 }  // namespace
 
 ActionMode action_mode_for(const std::string& algorithm) {
-  return algorithm == "maac" || algorithm == "cimaac" ? ActionMode::kCategorical
-                                                      : ActionMode::kGumbelSoftmax;
+  return algorithm_info(algorithm).categorical_actions ? ActionMode::kCategorical
+                                                       : ActionMode::kGumbelSoftmax;
 }
 
 nn::MlpShape PolicyShape::actor_shape() const {

@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "common/dds/error.h"
-#include "learner/algorithm.h"
+#include "learner/algorithm_info.h"
 #include "sim/env.h"
 
 namespace cimarl {

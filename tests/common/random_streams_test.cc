@@ -18,9 +18,9 @@ TEST(RandomStreams, NoTwoPurposesShareAnId) {
     ++expected;
     seen.insert(id);
   };
-  for (uint64_t id : {streams::kActorInit, streams::kIntrinsicInit, streams::kRndInit,
-                      streams::kTrainerSample, streams::kReplaySample, streams::kPeriodicEval,
-                      streams::kEvalBase - 1}) {
+  for (uint64_t id :
+       {streams::kActorInit, streams::kIntrinsicInit, streams::kRndInit, streams::kTrainerSample,
+        streams::kReplaySample, streams::kPeriodicEval, streams::kEvalBase - 1}) {
     add(id);
   }
   for (uint64_t i = 0; i < streams::kMaxAgents; ++i) add(streams::agent(i));

@@ -16,6 +16,7 @@ set_tests_properties(system.netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 ENV
 # not in bench/CMakeLists.txt, so the system owns its benchmarks.
 if(CIMARL_BUILD_BENCH)
   add_executable(distributed_weights_bench ${PROJECT_SOURCE_DIR}/bench/distributed_weights_bench.cc)
-  target_link_libraries(distributed_weights_bench PRIVATE cimarl_service_context cimarl_warnings)
+  target_link_libraries(distributed_weights_bench PRIVATE cimarl_service_context cimarl_learner
+                        cimarl_warnings)
   set_target_properties(distributed_weights_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endif()
