@@ -160,9 +160,8 @@ struct Checker {
     const int64_t lost_at_least = gaps_new * tpm;
     if (lost_at_least > allowed) {
       fail("replay kill " + std::to_string(index) + ": " + std::to_string(gaps_new) +
-           " batches (>= " + std::to_string(lost_at_least) +
-           " transitions) lost, more than the " + std::to_string(allowed) +
-           " published after the snapshot");
+           " batches (>= " + std::to_string(lost_at_least) + " transitions) lost, more than the " +
+           std::to_string(allowed) + " published after the snapshot");
     }
     char row[256];
     std::snprintf(row, sizeof(row),
@@ -285,10 +284,11 @@ struct Checker {
       if (samples.size() < 4) continue;
       const double mid = (samples.front().first + samples.back().first) / 2;
       double first = 0, second = 0;
-      for (const auto& [t, mb] : samples) (t < mid ? first : second) = std::max(t < mid ? first : second, mb);
+      for (const auto& [t, mb] : samples)
+        (t < mid ? first : second) = std::max(t < mid ? first : second, mb);
       char row[160];
-      std::snprintf(row, sizeof(row), "| %s | %zu | %.1f | %.1f |\n", role.c_str(),
-                    samples.size(), first, second);
+      std::snprintf(row, sizeof(row), "| %s | %zu | %.1f | %.1f |\n", role.c_str(), samples.size(),
+                    first, second);
       table << row;
       if (second > first * 1.10 + 16) {
         fail("memory: " + role + " grew from " + std::to_string(first) + " MB to " +
@@ -341,18 +341,18 @@ int run(int argc, char** argv) {
     const json& first = c.status.front();
     const json& last = c.status.back();
     std::printf("%s\n", c.table.str().c_str());
-    std::printf("soak: %.0f s, %zu kills; updates %lld -> %lld, env steps %lld, stored %lld, "
-                "gaps %lld, published %lld, restarts worker %lld replay %lld learner %lld\n",
-                t_of(last) - t_of(first), c.events.size(),
-                static_cast<long long>(num(first, "updates")),
-                static_cast<long long>(num(last, "updates")),
-                static_cast<long long>(num(last, "env_steps")),
-                static_cast<long long>(num(last, "transitions_stored")),
-                static_cast<long long>(num(last, "transition_gaps")),
-                static_cast<long long>(num(last, "transitions_published")),
-                static_cast<long long>(num(last, "worker_restarts")),
-                static_cast<long long>(num(last, "replay_restarts")),
-                static_cast<long long>(num(last, "learner_restarts")));
+    std::printf(
+        "soak: %.0f s, %zu kills; updates %lld -> %lld, env steps %lld, stored %lld, "
+        "gaps %lld, published %lld, restarts worker %lld replay %lld learner %lld\n",
+        t_of(last) - t_of(first), c.events.size(), static_cast<long long>(num(first, "updates")),
+        static_cast<long long>(num(last, "updates")),
+        static_cast<long long>(num(last, "env_steps")),
+        static_cast<long long>(num(last, "transitions_stored")),
+        static_cast<long long>(num(last, "transition_gaps")),
+        static_cast<long long>(num(last, "transitions_published")),
+        static_cast<long long>(num(last, "worker_restarts")),
+        static_cast<long long>(num(last, "replay_restarts")),
+        static_cast<long long>(num(last, "learner_restarts")));
     if (num(last, "updates") <= num(first, "updates")) c.fail("progress: no updates over the soak");
     for (const auto& f : c.failures) std::printf("FAIL %s\n", f.c_str());
     std::printf("%s\n", c.failures.empty() ? "soak: PASS" : "soak: FAIL");
