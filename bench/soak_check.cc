@@ -131,46 +131,50 @@ struct Checker {
            " transitions, but " + std::to_string(stored_before) + " were stored " +
            std::to_string(snapshot_period_s + 3) + " s before the kill");
     }
-    // After the restart: never below the snapshot; the first line where data flows again.
-    const int old_pid = e["pid"].get<int>();
+    // Launch keeps the dead replay's last counters until the new one reports: that stale
+    // value ends at the first line whose stored count differs from it. From there on the
+    // restarted replay never reports fewer than its snapshot holds.
+    const int64_t stale = num(status[std::min(l, status.size() - 1)], "transitions_stored");
     size_t ready = status.size();
     for (size_t i = l; i < status.size() && t_of(status[i]) <= tk + window_s; ++i) {
-      const int pid = status[i]["pids"]["replay"].get<int>();
-      if (pid == old_pid || pid < 0) continue;
       const int64_t stored = num(status[i], "transitions_stored");
-      if (stored > 0 && stored < n_snap) {
+      if (ready == status.size() && stored != stale) ready = i;
+      if (ready != status.size() && stored < n_snap) {
         fail("replay kill " + std::to_string(index) + ": the restarted replay reports " +
              std::to_string(stored) + " stored, fewer than its snapshot's " +
              std::to_string(n_snap));
+        break;
       }
-      if (stored > n_snap && ready == status.size()) ready = i;
     }
     if (ready == status.size()) {
-      fail("replay kill " + std::to_string(index) + ": no transitions stored within " +
-           std::to_string(window_s) + " s of the restart");
+      fail("replay kill " + std::to_string(index) +
+           ": the restarted replay reported nothing within " + std::to_string(window_s) + " s");
       return;
     }
     const size_t end = std::min(line_at(tk + window_s, l), status.size()) - 1;
     const int64_t gaps_new = num(status[end], "transition_gaps") - static_cast<int64_t>(st.gaps);
-    // Published after the snapshot, up to the moment data flowed again: the published count
-    // minus what the snapshot holds minus what was already known lost (>= tpm rows a batch).
-    const int64_t published_ready = num(status[ready], "transitions_published");
-    const int64_t allowed =
-        published_ready - n_snap - static_cast<int64_t>(st.gaps) * tpm + tpm * 4;
+    // What the spec lets a replay kill cost: what arrived after the snapshot (the dead
+    // replay's last stored count minus the snapshot's), plus what the workers sent while no
+    // replay took it (published from the kill until the new replay reports), plus two
+    // batches a worker for counters up to a status period old.
+    const int64_t after_snapshot = stale - n_snap;
+    const int64_t in_downtime = num(status[ready], "transitions_published") -
+                                num(status[l ? l - 1 : 0], "transitions_published");
+    const int64_t n_workers = static_cast<int64_t>(status[l ? l - 1 : 0]["pids"]["workers"].size());
+    const int64_t allowed = after_snapshot + in_downtime + 2 * tpm * n_workers;
     const int64_t lost_at_least = gaps_new * tpm;
     if (lost_at_least > allowed) {
       fail("replay kill " + std::to_string(index) + ": " + std::to_string(gaps_new) +
            " batches (>= " + std::to_string(lost_at_least) + " transitions) lost, more than the " +
-           std::to_string(allowed) + " published after the snapshot");
+           std::to_string(allowed) + " that arrived after the snapshot or while no replay ran");
     }
-    char row[256];
+    char row[320];
     std::snprintf(row, sizeof(row),
-                  "| %d | replay | %.0f | snapshot %lld (stored at kill %lld) | %lld batches lost, "
-                  "<= %lld published after the snapshot | %.0f s |\n",
-                  index, tk, static_cast<long long>(n_snap),
-                  static_cast<long long>(l ? num(status[l - 1], "transitions_stored") : 0),
-                  static_cast<long long>(gaps_new), static_cast<long long>(allowed),
-                  t_of(status[ready]) - tk);
+                  "| %d | replay | %.0f | snapshot %lld, stored %lld | %lld batches lost (%lld "
+                  "after the snapshot + %lld sent in downtime allowed) | %.0f s |\n",
+                  index, tk, static_cast<long long>(n_snap), static_cast<long long>(stale),
+                  static_cast<long long>(gaps_new), static_cast<long long>(after_snapshot),
+                  static_cast<long long>(in_downtime), t_of(status[ready]) - tk);
     table << row;
   }
 
@@ -228,7 +232,7 @@ struct Checker {
       }
       if (back_s < 0) back_s = t_of(status[i]) - tk;
     }
-    char row[256];
+    char row[320];
     std::snprintf(row, sizeof(row),
                   "| %d | learner | %.0f | checkpoint %lld updates (at kill %lld) | resumed at "
                   "%lld, lost %lld updates | %.0f s |\n",
@@ -353,6 +357,13 @@ int run(int argc, char** argv) {
         static_cast<long long>(num(last, "worker_restarts")),
         static_cast<long long>(num(last, "replay_restarts")),
         static_cast<long long>(num(last, "learner_restarts")));
+    // Not a check: launch sums a killed worker's counters at its last status, so what it
+    // sent after that is stored but not in transitions_published.
+    std::printf("published - stored - gaps x %lld = %lld transitions\n",
+                static_cast<long long>(c.tpm),
+                static_cast<long long>(num(last, "transitions_published") -
+                                       num(last, "transitions_stored") -
+                                       num(last, "transition_gaps") * c.tpm));
     if (num(last, "updates") <= num(first, "updates")) c.fail("progress: no updates over the soak");
     for (const auto& f : c.failures) std::printf("FAIL %s\n", f.c_str());
     std::printf("%s\n", c.failures.empty() ? "soak: PASS" : "soak: FAIL");
