@@ -63,11 +63,13 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
                                                      std::to_string(options_.worker_id));
   }
   last_scalars_s_ = monotonic_seconds();
+  started_s_ = last_scalars_s_;
 }
 
 RolloutService::~RolloutService() = default;
 
-void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg) {
+void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg,
+                                const dds_sample_info_t& info) {
   const dds::DropReason reason =
       dds::validate(msg, ctx_.identity, static_cast<uint32_t>(worker_->policy().num_params()));
   if (reason != dds::DropReason::kNone) {
@@ -76,6 +78,7 @@ void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg) {
   }
   std::copy_n(msg.params._buffer, msg.num_params, next_weights_.data());
   next_version_ = msg.version;
+  next_sent_ns_ = info.source_timestamp;
   weights_waiting_ = true;
   ++weights_received_;
 }
@@ -95,13 +98,16 @@ void RolloutService::on_status(const cimarl_msg_Status& msg) {
 }
 
 void RolloutService::take_messages() {
-  weights_reader_.take([this](const cimarl_msg_PolicyWeights& m) { on_weights(m); });
+  weights_reader_.take([this](const cimarl_msg_PolicyWeights& m, const dds_sample_info_t& info) {
+    on_weights(m, info);
+  });
   status_reader_.take([this](const cimarl_msg_Status& m) { on_status(m); });
   if (weights_waiting_) {  // between steps: the next step acts with the new actors
     worker_->set_policy(next_weights_, next_version_);
     weights_waiting_ = false;
     if (!has_weights_)
       spdlog::info("worker {}: got weights version {}", options_.worker_id, next_version_);
+    write_weights_scalars();
     has_weights_ = true;
   }
 }
@@ -234,6 +240,17 @@ void RolloutService::write_scalars() {
   tensorboard_->flush();
   last_scalars_s_ = now;
   last_scalars_steps_ = env_steps_;
+}
+
+void RolloutService::write_weights_scalars() {
+  if (tensorboard_ == nullptr) return;
+  // Writer and reader share a clock on one machine; across hosts only as well as theirs agree.
+  const double latency_ms = static_cast<double>(dds_time() - next_sent_ns_) / 1e6;
+  tensorboard_->add(static_cast<int64_t>(next_version_), {{"weights/latency_ms", latency_ms}});
+  if (!has_weights_) {
+    tensorboard_->add(static_cast<int64_t>(env_steps_),
+                      {{"system/seconds_to_first_weights", monotonic_seconds() - started_s_}});
+  }
 }
 
 void RolloutService::run(const std::atomic<bool>& stop) {

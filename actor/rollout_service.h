@@ -61,7 +61,7 @@ class RolloutService {
 
  private:
   void take_messages();
-  void on_weights(const cimarl_msg_PolicyWeights& msg);
+  void on_weights(const cimarl_msg_PolicyWeights& msg, const dds_sample_info_t& info);
   void on_status(const cimarl_msg_Status& msg);
   bool may_publish(uint32_t rows) const;
   // Means of each metric over the recent episodes into out[metric].
@@ -70,6 +70,9 @@ class RolloutService {
   bool publish_pending(const std::atomic<bool>& stop, int max_attempts);
   // The status counters as TensorBoard scalars at this worker's env steps, then a flush.
   void write_scalars();
+  // At each weights version taken: its latency since the learner wrote it (source timestamp)
+  // as weights/latency_ms at step = version, and the first time the seconds since start.
+  void write_weights_scalars();
 
   ServiceContext ctx_;
   RolloutServiceOptions options_;
@@ -88,6 +91,7 @@ class RolloutService {
   uint64_t pending_version_ = 0;  // oldest acting version among the pending rows
   nn::Params next_weights_;
   uint64_t next_version_ = 0;
+  int64_t next_sent_ns_ = 0;  // source timestamp of the weights waiting
   bool weights_waiting_ = false;
 
   bool has_budget_ = false;
@@ -103,6 +107,7 @@ class RolloutService {
   std::unique_ptr<EventFileWriter> tensorboard_;
   double last_scalars_s_ = 0;
   uint64_t last_scalars_steps_ = 0;
+  double started_s_ = 0;  // construction: participant and readers exist, discovery begins
 };
 
 }  // namespace cimarl

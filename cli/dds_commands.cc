@@ -36,8 +36,10 @@ struct DdsConfigArgs {
   std::string peers;  // comma-separated
   std::string out;
   int max_participants = 32;
-  std::string secure;  // --secure DIR
-  std::string role;    // --role: whose identity the configuration carries
+  double lease_duration_s = 0;  // 0: Cyclone's 10 s
+  int domain = -1;              // -1: any domain, ports not checked
+  std::string secure;           // --secure DIR
+  std::string role;             // --role: whose identity the configuration carries
 };
 
 std::vector<std::string> split_peers(const std::string& list) {
@@ -55,6 +57,8 @@ void run_dds_config(const DdsConfigArgs& args) {
   config.interface_name = args.interface_name;
   config.peers = split_peers(args.peers);
   config.max_participants = args.max_participants;
+  config.lease_duration_s = args.lease_duration_s;
+  config.domain_id = args.domain;
   if (!args.secure.empty()) {
     if (args.role.empty()) throw std::invalid_argument("dds-config: --secure needs --role ROLE");
     config.secure = true;
@@ -77,6 +81,17 @@ void run_dds_config(const DdsConfigArgs& args) {
   }
   if (!completed.warning.empty()) {
     std::fprintf(stderr, "cimarl dds-config: warning: %s\n", completed.warning.c_str());
+  }
+  const dds::DiscoveryLoad load = dds::discovery_load(config);
+  if (load.datagrams_per_announcement > dds::kDiscoveryDatagramsWarning) {
+    std::fprintf(stderr,
+                 "cimarl dds-config: warning: %zu peers x %d participant indices: every process "
+                 "sends %lld discovery datagrams every %.1f s (%.0f/s); lower "
+                 "--max-participants to the processes per host, or list fewer peers "
+                 "(docs/SCALING.md)\n",
+                 config.peers.size(), config.max_participants,
+                 static_cast<long long>(load.datagrams_per_announcement),
+                 load.announcement_period_s, load.datagrams_per_s);
   }
   const std::string xml = dds::multihost_config_xml(config);
   if (args.out.empty()) {
@@ -248,9 +263,20 @@ void register_dds_commands(CLI::App& app, CommandContext& ctx) {
       ->required();
   cmd->add_option("--out", args->out, "file to write atomically (default: print to stdout)");
   cmd->add_option("--max-participants", args->max_participants,
-                  "participants (processes) per host and domain, 1..120")
+                  "MaxAutoParticipantIndex: at least the cimarl processes (and DDS tools) on the "
+                  "busiest host on this domain; at most 120, as participant index i uses ports "
+                  "7400 + 250 x domain + 10 + 2i and + 11 of a domain's 250")
       ->capture_default_str()
       ->check(in_range(1, dds::kMaxParticipants));
+  cmd->add_option("--lease-duration", args->lease_duration_s,
+                  "seconds a silent peer counts as alive before its readers and writers are "
+                  "dropped (default: Cyclone's 10); processes announce themselves every 0.8 x "
+                  "lease, so a host that comes back is found again within that")
+      ->check(in_real_range(dds::kMinLeaseDurationS, dds::kMaxLeaseDurationS));
+  cmd->add_option("--domain", args->domain,
+                  "the domain id the run uses: the file is then for that domain only, and the "
+                  "ports of --max-participants are checked against it (default: any domain)")
+      ->check(in_range(0, dds::kMaxDomainId));
   add_secure_option(cmd, args->secure);
   cmd->add_option("--role", args->role,
                   "with --secure: the role whose identity this host's processes use (worker, "

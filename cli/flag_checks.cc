@@ -52,12 +52,14 @@ CLI::Validator integer_check(int64_t min, int64_t max, const std::string& rule) 
       rule));
 }
 
-CLI::Validator real_check(double min, bool inclusive, const std::string& rule) {
+CLI::Validator real_check(double min, bool inclusive, const std::string& rule,
+                          double max = HUGE_VAL) {
   return named(CLI::Validator(
-      [min, inclusive, rule](std::string& text) -> std::string {
+      [min, inclusive, rule, max](std::string& text) -> std::string {
         double value = 0;
         if (!parse_real(text, value)) return {};
-        const bool ok = std::isfinite(value) && (inclusive ? value >= min : value > min);
+        const bool ok =
+            std::isfinite(value) && (inclusive ? value >= min : value > min) && value <= max;
         return ok ? std::string() : refused(text, rule);
       },
       rule));
@@ -113,6 +115,10 @@ CLI::Validator in_range(int64_t min, int64_t max) {
 CLI::Validator above(double min) { return real_check(min, false, "> " + real_text(min)); }
 
 CLI::Validator at_least_real(double min) { return real_check(min, true, ">= " + real_text(min)); }
+
+CLI::Validator in_real_range(double min, double max) {
+  return real_check(min, true, "in " + real_text(min) + ".." + real_text(max), max);
+}
 
 void require_range_checks(const CLI::App& app) { check_app(app, "cimarl"); }
 

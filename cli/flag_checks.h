@@ -19,6 +19,8 @@ CLI::Validator in_range(int64_t min, int64_t max);
 CLI::Validator above(double min);
 // Reals >= min.
 CLI::Validator at_least_real(double min);
+// Reals in min..max.
+CLI::Validator in_real_range(double min, double max);
 
 // Throws std::logic_error naming the command and the option if a numeric option of `app` or
 // of any of its subcommands has none of the checks above.

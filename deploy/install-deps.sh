@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev googletest     # tests
   libbenchmark-dev                         # benchmarks
   iproute2                                 # network-namespace tests
+  jq                                       # JSON in the simulated-host tests and bench/scale.sh
   openssl                                  # deploy/make-security.sh (DDS Security, --secure)
   libdart-dev libdart-collision-bullet-dev # TurtleBot3 world (DART 6.12, Bullet contacts and rays)
   libcairo2-dev                            # cimarl render (SVG and PNG episodes)

@@ -1,6 +1,7 @@
 #include "replay/replay_service.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -21,6 +22,12 @@ constexpr uint32_t kMaxRequestBatchSize = 1u << 16;
 constexpr uint32_t kMaxRequestBatches = 1024;
 constexpr int kServeWriteAttempts = 3;
 constexpr double kBudgetStatusMinPeriodS = 0.002;
+constexpr double kWorkerReportPeriodS = 1.0;
+
+// Wall clock, so that a test can line the report up with its own clock.
+double realtime_seconds() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
 
 void put_u64(std::string& out, uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); }
 uint64_t get_u64(const std::string& in, size_t& at, const std::string& origin) {
@@ -78,15 +85,27 @@ void ReplayService::restore_snapshot() {
     size_t at = 0;
     const uint64_t gaps = get_u64(state, at, path), repeats = get_u64(state, at, path),
                    restarts = get_u64(state, at, path), workers = get_u64(state, at, path);
-    std::unordered_map<uint32_t, uint64_t> next_expected;
+    std::unordered_map<uint32_t, dds::WorkerSequence> per_worker;
+    std::vector<uint32_t> ids;
     for (uint64_t i = 0; i < workers; ++i) {
       const uint64_t id = get_u64(state, at, path);
-      next_expected[static_cast<uint32_t>(id)] = get_u64(state, at, path);
+      ids.push_back(static_cast<uint32_t>(id));
+      per_worker[static_cast<uint32_t>(id)].next_expected = get_u64(state, at, path);
+    }
+    // Per-worker counters follow in snapshots since they were added (absent in older ones).
+    if (at < state.size()) {
+      for (const uint32_t id : ids) {
+        dds::WorkerSequence& w = per_worker[id];
+        for (uint64_t* field :
+             {&w.batches, &w.transitions, &w.gaps, &w.repeats, &w.restarts, &w.policy_version}) {
+          *field = get_u64(state, at, path);
+        }
+      }
     }
     ReplayBuffer restored(ctx_.layout, ctx_.cfg.train().replay_capacity());
     restored.restore(bytes.substr(12 + state_len + 4), path);  // verifies its own checksum
     buffer_ = std::move(restored);
-    sequences_.restore(std::move(next_expected), gaps, repeats, restarts);
+    sequences_.restore(std::move(per_worker), gaps, repeats, restarts);
     transitions_restored_ = static_cast<uint64_t>(buffer_.total_added());
     // Rounds the old process allowed are not granted again: the learner has had them.
     batches_credit_offset_ = batches_allowed();
@@ -104,10 +123,16 @@ void ReplayService::snapshot() {
   put_u64(state, sequences_.gaps());
   put_u64(state, sequences_.repeats());
   put_u64(state, sequences_.restarts());
-  put_u64(state, sequences_.next_expected().size());
-  for (const auto& [id, next] : sequences_.next_expected()) {
+  put_u64(state, sequences_.workers().size());
+  for (const auto& [id, w] : sequences_.workers()) {
     put_u64(state, id);
-    put_u64(state, next);
+    put_u64(state, w.next_expected);
+  }
+  for (const auto& [id, w] : sequences_.workers()) {  // same order
+    for (const uint64_t field :
+         {w.batches, w.transitions, w.gaps, w.repeats, w.restarts, w.policy_version}) {
+      put_u64(state, field);
+    }
   }
   std::string out(kSnapshotMagic, 8);
   const uint32_t len = static_cast<uint32_t>(state.size());
@@ -169,7 +194,7 @@ void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
     drops_.count(reason, "topic cimarl/transitions, worker " + std::to_string(msg.worker_id));
     return;
   }
-  sequences_.observe(msg.worker_id, msg.sequence_number);
+  sequences_.observe(msg.worker_id, msg.sequence_number, msg.transitions.count, msg.policy_version);
   // Straight from the loaned sample into the ring.
   buffer_.append(msg.transitions.count, [&](float* dst, int64_t first, int64_t n) {
     block_range_to_rows(msg.transitions, ctx_.layout, static_cast<uint32_t>(first),
@@ -266,6 +291,40 @@ void ReplayService::publish_status() {
   last_status_s_ = monotonic_seconds();
 }
 
+std::string ReplayService::worker_report_path() const {
+  return options_.run_dir + "/replay_workers.json";
+}
+
+void ReplayService::write_worker_report() {
+  if (options_.run_dir.empty()) return;
+  std::vector<std::pair<uint32_t, dds::WorkerSequence>> workers(sequences_.workers().begin(),
+                                                                sequences_.workers().end());
+  std::sort(workers.begin(), workers.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::string json = "{\"time_unix_s\": " + std::to_string(realtime_seconds()) +
+                     ", \"transitions_stored\": " + std::to_string(buffer_.total_added()) +
+                     ", \"transitions_restored\": " + std::to_string(transitions_restored_) +
+                     ", \"transition_gaps\": " + std::to_string(sequences_.gaps()) +
+                     ", \"batches_served\": " + std::to_string(batches_served_) +
+                     ", \"dropped\": " + std::to_string(drops_.malformed() + drops_.foreign()) +
+                     ", \"workers\": [";
+  for (size_t i = 0; i < workers.size(); ++i) {
+    const auto& [id, w] = workers[i];
+    json += std::string(i == 0 ? "" : ",") + "\n  {\"worker_id\": " + std::to_string(id) +
+            ", \"batches\": " + std::to_string(w.batches) +
+            ", \"transitions\": " + std::to_string(w.transitions) +
+            ", \"gaps\": " + std::to_string(w.gaps) +
+            ", \"repeats\": " + std::to_string(w.repeats) +
+            ", \"restarts\": " + std::to_string(w.restarts) +
+            ", \"next_sequence\": " + std::to_string(w.next_expected) +
+            ", \"policy_version\": " + std::to_string(w.policy_version) + "}";
+  }
+  json += "]}\n";
+  make_dirs(options_.run_dir);
+  write_file_atomic(worker_report_path(), json);
+  last_worker_report_s_ = monotonic_seconds();
+}
+
 void ReplayService::run(const std::atomic<bool>& stop) {
   const double status_period = ctx_.cfg.dds().status_period_ms() / 1000.0;
   const int snapshot_period = ctx_.cfg.replay().snapshot_period_s();
@@ -273,6 +332,9 @@ void ReplayService::run(const std::atomic<bool>& stop) {
   while (!stop.load()) {
     poll(std::chrono::milliseconds(20));
     if (monotonic_seconds() - last_status_s_ >= status_period) publish_status();
+    if (monotonic_seconds() - last_worker_report_s_ >= kWorkerReportPeriodS) {
+      write_worker_report();
+    }
     if (snapshot_period > 0 && monotonic_seconds() - last_snapshot_s_ >= snapshot_period) {
       snapshot();
     }
@@ -282,6 +344,7 @@ void ReplayService::run(const std::atomic<bool>& stop) {
   while (poll(std::chrono::milliseconds(0)) > 0) publish_status();
   snapshot();
   publish_status();
+  write_worker_report();
   spdlog::info("replay: stopped with {} transitions stored, {} gaps, {} batches served",
                buffer_.total_added(), sequences_.gaps(), batches_served_);
 }

@@ -56,6 +56,10 @@ class ReplayService {
   ReplayCounters counters() const;
   const dds::DropCounter& drops() const { return drops_; }
   std::string snapshot_path() const;
+  // <run_dir>/replay_workers.json: per worker batches, transitions, gaps, repeats, restarts
+  // stored (SequenceTracker), rewritten every second and at the stop.
+  std::string worker_report_path() const;
+  void write_worker_report();
 
  private:
   struct PendingRequest {
@@ -94,6 +98,7 @@ class ReplayService {
   double last_snapshot_s_ = 0;
   double last_budget_status_s_ = 0;
   double last_status_s_ = 0;
+  double last_worker_report_s_ = 0;
 };
 
 }  // namespace cimarl

@@ -5,6 +5,7 @@
 #include <netinet/in.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <regex>
 #include <sstream>
@@ -17,9 +18,25 @@ namespace {
 
 void validate_max_participants(int max_participants) {
   if (max_participants < 1 || max_participants > kMaxParticipants) {
-    throw DdsError("max participants must be in 1.." + std::to_string(kMaxParticipants) + ", got " +
-                   std::to_string(max_participants));
+    throw DdsError("max participants (MaxAutoParticipantIndex) must be in 1.." +
+                   std::to_string(kMaxParticipants) + ", got " + std::to_string(max_participants) +
+                   ": participant index i uses UDP ports 7400 + 250 x domain + 10 + 2i and + 11, "
+                   "and a domain has 250 ports; run more processes per host on another domain");
   }
+}
+
+// A peer made of digits and dots is meant as an IPv4 address: Cyclone refuses the domain
+// ("not a valid address") if it is none.
+void validate_peer_address(const std::string& peer) {
+  if (peer.find_first_not_of("0123456789.") != std::string::npos) return;
+  in_addr parsed{};
+  if (inet_pton(AF_INET, peer.c_str(), &parsed) != 1) {
+    throw DdsError("peer '" + peer + "' is not an IPv4 address");
+  }
+}
+
+std::string duration_text(double seconds) {
+  return std::to_string(static_cast<int64_t>(std::llround(seconds * 1000))) + " ms";
 }
 
 // Interface and host names end up in XML attributes: refuse anything needing escapes.
@@ -34,11 +51,12 @@ void validate_xml_token(const std::string& value, const std::string& field) {
 
 std::string config_xml(const std::string& interface_name, const std::vector<std::string>& peers,
                        int max_participants, const TransportTuning& tuning,
-                       const SecurityFiles* security) {
+                       const SecurityFiles* security, double lease_duration_s = 0,
+                       int domain_id = -1) {
   std::ostringstream xml;
   xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       << "<CycloneDDS xmlns=\"https://cdds.io/config\">\n"
-      << "  <Domain id=\"any\">\n"
+      << "  <Domain id=\"" << (domain_id >= 0 ? std::to_string(domain_id) : "any") << "\">\n"
       << "    <General>\n"
       << "      <Interfaces><NetworkInterface name=\"" << interface_name << "\"/></Interfaces>\n"
       << "      <AllowMulticast>false</AllowMulticast>\n"
@@ -50,8 +68,11 @@ std::string config_xml(const std::string& interface_name, const std::vector<std:
       << "      <MaxAutoParticipantIndex>" << max_participants << "</MaxAutoParticipantIndex>\n"
       << "      <Peers>\n";
   for (const auto& peer : peers) xml << "        <Peer address=\"" << peer << "\"/>\n";
-  xml << "      </Peers>\n"
-      << "    </Discovery>\n"
+  xml << "      </Peers>\n";
+  if (lease_duration_s > 0) {
+    xml << "      <LeaseDuration>" << duration_text(lease_duration_s) << "</LeaseDuration>\n";
+  }
+  xml << "    </Discovery>\n"
       << "    <Internal>\n"
       << "      <SocketReceiveBufferSize min=\"" << tuning.socket_receive_buffer << "B\"/>\n"
       << "      <Watermarks><WhcHigh>" << tuning.writer_history_high_watermark
@@ -132,15 +153,56 @@ std::string loopback_config_xml(int max_participants, const TransportTuning& tun
 void MultiHostConfig::validate() const {
   validate_xml_token(interface_name, "interface");
   if (peers.empty()) throw DdsError("peers: at least one peer is required");
-  for (const auto& peer : peers) validate_xml_token(peer, "peer");
+  for (size_t i = 0; i < peers.size(); ++i) {
+    validate_xml_token(peers[i], "peer");
+    validate_peer_address(peers[i]);
+    if (std::find(peers.begin(), peers.begin() + static_cast<std::ptrdiff_t>(i), peers[i]) !=
+        peers.begin() + static_cast<std::ptrdiff_t>(i)) {
+      throw DdsError("peer '" + peers[i] + "' is listed twice");
+    }
+  }
   validate_max_participants(max_participants);
+  if (lease_duration_s != 0 &&
+      !(lease_duration_s >= kMinLeaseDurationS && lease_duration_s <= kMaxLeaseDurationS)) {
+    throw DdsError("lease duration must be in " + std::to_string(kMinLeaseDurationS) + ".." +
+                   std::to_string(kMaxLeaseDurationS) + " s, got " +
+                   std::to_string(lease_duration_s));
+  }
+  if (domain_id >= 0) {
+    validate_domain_id(domain_id);
+    // Cyclone tries indices 0..MaxAutoParticipantIndex; the last one must still be a port.
+    const int64_t top = highest_port(domain_id, max_participants);
+    if (top > 65535) {
+      int fit = 0;
+      while (fit < max_participants && highest_port(domain_id, fit + 1) <= 65535) ++fit;
+      throw DdsError("domain " + std::to_string(domain_id) + " with max participants " +
+                     std::to_string(max_participants) + " needs UDP port " + std::to_string(top) +
+                     " (7400 + 250 x domain + 11 + 2 x max participants), above 65535: use at "
+                     "most " +
+                     std::to_string(fit) + " participants on this domain, or a lower domain id");
+    }
+  }
   tuning.validate();
 }
 
 std::string multihost_config_xml(const MultiHostConfig& config) {
   config.validate();
   return config_xml(config.interface_name, config.peers, config.max_participants, config.tuning,
-                    config.secure ? &config.security : nullptr);
+                    config.secure ? &config.security : nullptr, config.lease_duration_s,
+                    config.domain_id);
+}
+
+DiscoveryLoad discovery_load(const MultiHostConfig& config) {
+  DiscoveryLoad load;
+  load.datagrams_per_announcement =
+      static_cast<int64_t>(config.peers.size()) * config.max_participants;
+  // Cyclone 0.10 (q_xevent.c): 80 % of the lease below 10 s, else lease - 2 s, at most the
+  // SPDPInterval of 30 s.
+  const double lease = config.lease_duration_s > 0 ? config.lease_duration_s : 10.0;
+  load.announcement_period_s = std::min(30.0, lease < 10 ? 0.8 * lease : lease - 2);
+  load.datagrams_per_s =
+      static_cast<double>(load.datagrams_per_announcement) / load.announcement_period_s;
+  return load;
 }
 
 CompletedPeers complete_peers(const std::vector<std::string>& peers,

@@ -33,10 +33,19 @@ std::string loopback_config_xml(int max_participants = 32, const TransportTuning
 
 // Multi-host configuration: one named interface, no multicast, unicast discovery of `peers`
 // (host names or addresses; list every host, this one included).
+//
+// Cyclone's limits it is checked against (validate): participant index i of domain d uses
+// UDP ports 7400 + 250 d + 10 + 2 i and + 11, so at most kMaxParticipants indices fit a
+// domain's 250 ports, and with a domain id all ports must be <= 65535; peers must be distinct
+// and an address must be one (Cyclone refuses the whole domain over one bad peer).
 struct MultiHostConfig {
   std::string interface_name;
   std::vector<std::string> peers;
   int max_participants = 32;
+  // Participant lease (Discovery/LeaseDuration): how long a silent peer counts as alive.
+  // 0: Cyclone's default, 10 s. Participants announce themselves every 0.8 x lease.
+  double lease_duration_s = 0;
+  int domain_id = -1;  // >= 0: the file is for this domain only and its ports are checked
   TransportTuning tuning;
   bool secure = false;  // true: <Security> of `security` inside <Domain>
   SecurityFiles security;
@@ -44,6 +53,23 @@ struct MultiHostConfig {
   void validate() const;  // throws DdsError naming the field and value
 };
 std::string multihost_config_xml(const MultiHostConfig& config);
+
+// Unicast discovery traffic of a configuration: Cyclone sends each participant's SPDP
+// announcement to every peer at each of the participant indices 0..MaxAutoParticipantIndex-1,
+// every 0.8 x lease (at most every 8 s with the default 10 s lease).
+struct DiscoveryLoad {
+  int64_t datagrams_per_announcement = 0;  // per participant: peers x max_participants
+  double announcement_period_s = 0;
+  double datagrams_per_s = 0;  // per participant
+};
+DiscoveryLoad discovery_load(const MultiHostConfig& config);
+// Above this many datagrams per announcement `cimarl dds-config` warns (docs/SCALING.md).
+constexpr int64_t kDiscoveryDatagramsWarning = 4096;
+
+// Highest UDP port participant index `participant_index` of domain `domain_id` uses.
+constexpr int64_t highest_port(int domain_id, int participant_index) {
+  return 7400 + 250 * static_cast<int64_t>(domain_id) + 11 + 2 * participant_index;
+}
 
 // Peers of a multi-host configuration completed for this host: without multicast two roles on
 // one host find each other only if the peers include this host (Cyclone sends discovery to
@@ -88,6 +114,10 @@ EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, int doma
 // Participants (processes) per host and domain a configuration allows: the ports of 120 fit
 // a domain's 250.
 constexpr int kMaxParticipants = 120;
+
+// Lease durations dds-config writes (Cyclone takes up to an hour).
+constexpr double kMinLeaseDurationS = 0.5;
+constexpr double kMaxLeaseDurationS = 3600;
 
 // Domain ids Cyclone can map to UDP ports (7400 + 250 x id).
 constexpr int kMaxDomainId = 232;

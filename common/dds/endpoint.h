@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <dds/dds.h>
@@ -103,8 +104,9 @@ class Reader : public ReaderBase {
       : ReaderBase(participant, TopicTraits<T>::kKind, TopicTraits<T>::descriptor(), options) {}
 
   // Takes what is available (at most max_samples_per_take) and calls on_sample(const T&) for
-  // each sample with data; returns the number of such samples. The reference is a loan: copy
-  // what you keep. Does not wait.
+  // each sample with data (or on_sample(const T&, const dds_sample_info_t&), with its source
+  // timestamp); returns the number of such samples. The reference is a loan: copy what you
+  // keep. Does not wait.
   template <class OnSample>
   size_t take(OnSample&& on_sample) {
     const int32_t n = take_loaned();
@@ -112,7 +114,11 @@ class Reader : public ReaderBase {
     try {
       for (int32_t i = 0; i < n; ++i) {
         if (!infos_[i].valid_data) continue;  // dispose / unregister notifications
-        on_sample(*static_cast<const T*>(samples_[i]));
+        if constexpr (std::is_invocable_v<OnSample, const T&, const dds_sample_info_t&>) {
+          on_sample(*static_cast<const T*>(samples_[i]), infos_[i]);
+        } else {
+          on_sample(*static_cast<const T*>(samples_[i]));
+        }
         ++delivered;
       }
     } catch (...) {

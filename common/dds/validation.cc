@@ -181,21 +181,28 @@ uint64_t DropCounter::malformed() const {
          count_of(DropReason::kBadChecksum) + count_of(DropReason::kOutOfRange);
 }
 
-uint64_t SequenceTracker::observe(uint32_t worker_id, uint64_t sequence_number) {
-  auto [it, first_time] = next_expected_.try_emplace(worker_id, 0);
-  uint64_t& expected = it->second;
-  if (!first_time && sequence_number == 0 && expected > 0) {
+uint64_t SequenceTracker::observe(uint32_t worker_id, uint64_t sequence_number,
+                                  uint64_t transitions, uint64_t policy_version) {
+  auto [it, first_time] = workers_.try_emplace(worker_id);
+  WorkerSequence& w = it->second;
+  ++w.batches;
+  w.transitions += transitions;
+  w.policy_version = policy_version;
+  if (!first_time && sequence_number == 0 && w.next_expected > 0) {
     ++restarts_;
-    expected = 1;
+    ++w.restarts;
+    w.next_expected = 1;
     return 0;
   }
-  if (sequence_number < expected) {
+  if (sequence_number < w.next_expected) {
     ++repeats_;
+    ++w.repeats;
     return 0;
   }
-  const uint64_t missing = sequence_number - expected;
+  const uint64_t missing = sequence_number - w.next_expected;
   gaps_ += missing;
-  expected = sequence_number + 1;
+  w.gaps += missing;
+  w.next_expected = sequence_number + 1;
   return missing;
 }
 

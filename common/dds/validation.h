@@ -95,28 +95,39 @@ class DropCounter {
 };
 
 // Per-worker sequence numbers of TransitionBatch: counts gaps (lost batches), repeats and
-// restarts (a worker that comes back begins again at 0).
+// restarts (a worker that comes back begins again at 0), in total and per worker, with what
+// each worker's batches carried (replay reports them: replay_workers.json).
+struct WorkerSequence {
+  uint64_t next_expected = 0;  // the sequence number expected next
+  uint64_t batches = 0;        // batches observed (repeats included)
+  uint64_t transitions = 0;    // transitions in them
+  uint64_t gaps = 0, repeats = 0, restarts = 0;
+  uint64_t policy_version = 0;  // acting version of the latest batch
+};
+
 class SequenceTracker {
  public:
-  // Returns the number of batches missing before this one (0 when in order).
-  uint64_t observe(uint32_t worker_id, uint64_t sequence_number);
+  // Returns the number of batches missing before this one (0 when in order). `transitions`
+  // and `policy_version` are what the batch carries (counted per worker).
+  uint64_t observe(uint32_t worker_id, uint64_t sequence_number, uint64_t transitions = 0,
+                   uint64_t policy_version = 0);
   uint64_t gaps() const { return gaps_; }
   uint64_t repeats() const { return repeats_; }    // sequence at or below one already seen
   uint64_t restarts() const { return restarts_; }  // sequence 0 from a known worker
 
-  // The next expected sequence number per worker, and restoring it with the counters
-  // (replay snapshots, so that a restarted replay counts only what was really lost).
-  const std::unordered_map<uint32_t, uint64_t>& next_expected() const { return next_expected_; }
-  void restore(std::unordered_map<uint32_t, uint64_t> next_expected, uint64_t gaps,
+  // Per worker, and restoring them with the counters (replay snapshots, so that a restarted
+  // replay counts only what was really lost).
+  const std::unordered_map<uint32_t, WorkerSequence>& workers() const { return workers_; }
+  void restore(std::unordered_map<uint32_t, WorkerSequence> workers, uint64_t gaps,
                uint64_t repeats, uint64_t restarts) {
-    next_expected_ = std::move(next_expected);
+    workers_ = std::move(workers);
     gaps_ = gaps;
     repeats_ = repeats;
     restarts_ = restarts;
   }
 
  private:
-  std::unordered_map<uint32_t, uint64_t> next_expected_;
+  std::unordered_map<uint32_t, WorkerSequence> workers_;
   uint64_t gaps_ = 0, repeats_ = 0, restarts_ = 0;
 };
 

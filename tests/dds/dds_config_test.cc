@@ -198,6 +198,98 @@ TEST(DdsConfig, MultiHostConfigValidatesFields) {
   EXPECT_THROW(multihost_config_xml(config), DdsError);
 }
 
+// The message multihost_config_xml refuses `config` with; empty if it is accepted.
+std::string refusal(const MultiHostConfig& config) {
+  try {
+    multihost_config_xml(config);
+  } catch (const DdsError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DdsConfig, MultiHostConfigRefusesWhatDoesNotFitCyclonesPorts) {
+  MultiHostConfig config;
+  config.interface_name = "eth0";
+  config.peers = {"10.0.0.1", "10.0.0.2"};
+  config.max_participants = 62;
+  config.domain_id = 232;  // highest index 62: port 7400 + 58000 + 11 + 124 = 65535
+  EXPECT_THAT(multihost_config_xml(config), HasSubstr("<Domain id=\"232\">"));
+  config.max_participants = 63;
+  EXPECT_THAT(refusal(config), HasSubstr("domain 232 with max participants 63 needs UDP port "
+                                         "65537"));
+  EXPECT_THAT(refusal(config), HasSubstr("use at most 62 participants"));
+  config.domain_id = -1;  // any domain: the file says so, ports checked where it is used
+  EXPECT_THAT(multihost_config_xml(config), HasSubstr("<Domain id=\"any\">"));
+  config.max_participants = kMaxParticipants + 1;
+  EXPECT_THAT(refusal(config), HasSubstr("must be in 1..120, got 121"));
+  EXPECT_THAT(refusal(config), HasSubstr("7400 + 250 x domain + 10 + 2i"));
+  config.max_participants = 8;
+  config.peers = {"10.0.0.1", "10.0.0.2", "10.0.0.1"};
+  EXPECT_THAT(refusal(config), HasSubstr("peer '10.0.0.1' is listed twice"));
+  config.peers = {"10.0.0.1", "10.0.0.256"};
+  EXPECT_THAT(refusal(config), HasSubstr("peer '10.0.0.256' is not an IPv4 address"));
+  config.peers = {"10.0.0.1", "host-b.lan"};  // names are Cyclone's to resolve
+  EXPECT_EQ(refusal(config), "");
+  config.lease_duration_s = 0.2;
+  EXPECT_THAT(refusal(config), HasSubstr("lease duration must be in"));
+  config.lease_duration_s = 2.5;
+  EXPECT_THAT(multihost_config_xml(config), HasSubstr("<LeaseDuration>2500 ms</LeaseDuration>"));
+}
+
+TEST(DdsConfig, DiscoveryLoadIsPeersTimesIndicesPerAnnouncement) {
+  MultiHostConfig config;
+  config.interface_name = "eth0";
+  for (int i = 1; i <= 10; ++i) config.peers.push_back("10.0.0." + std::to_string(i));
+  config.max_participants = 32;
+  const DiscoveryLoad standard = discovery_load(config);  // 10 s lease: every 8 s
+  EXPECT_EQ(standard.datagrams_per_announcement, 320);
+  EXPECT_DOUBLE_EQ(standard.announcement_period_s, 8.0);
+  EXPECT_DOUBLE_EQ(standard.datagrams_per_s, 40.0);
+  config.lease_duration_s = 2;
+  EXPECT_DOUBLE_EQ(discovery_load(config).announcement_period_s, 1.6);
+}
+
+TEST(DdsConfig, ShortLeaseConfigAcceptedByCyclone) {
+  MultiHostConfig config;
+  config.interface_name = "lo";
+  config.peers = {"127.0.0.1"};
+  config.lease_duration_s = 2;
+  const int domain_id = test_domain(12);
+  config.domain_id = domain_id;
+  Participant participant(Domain::open(domain_id, {multihost_config_xml(config), "short lease"}));
+  EXPECT_GT(participant.handle(), 0);
+}
+
+TEST(DdsConfig, DdsConfigCommandRefusesNumbersCycloneCannotTake) {
+  const std::string out = temp_path("dds-config-refused.xml");
+  const std::string log = temp_path("dds-config-refused.log");
+  const std::string base = std::string(CIMARL_BINARY) + " dds-config --interface lo --out " + out;
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c :
+       {Case{" --peers 127.0.0.1 --domain 232 --max-participants 100",
+             "domain 232 with max participants 100 needs UDP port 65611"},
+        Case{" --peers 127.0.0.1,10.231.0.2,127.0.0.1", "peer '127.0.0.1' is listed twice"},
+        Case{" --peers 127.0.0.1,10.231.0.300", "peer '10.231.0.300' is not an IPv4 address"}}) {
+    const std::string command = base + c.args + " 2>" + log;
+    EXPECT_NE(std::system(command.c_str()), 0) << command;
+    EXPECT_THAT(read_file(log), HasSubstr(c.message)) << command;
+    EXPECT_FALSE(std::filesystem::exists(out)) << command;
+  }
+  // Many peers at many indices: written, with a warning that says what it costs.
+  std::string peers = "127.0.0.1";
+  for (int i = 1; i <= 40; ++i) peers += ",10.231.1." + std::to_string(i);
+  const std::string command = base + " --peers " + peers + " --max-participants 120 2>" + log;
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  EXPECT_THAT(read_file(log),
+              HasSubstr("41 peers x 120 participant indices: every process sends 4920 discovery "
+                        "datagrams every 8.0 s"));
+  std::remove(out.c_str());
+  std::remove(log.c_str());
+}
+
 TEST(DdsConfig, DdsConfigCommandOutputAcceptedByCyclone) {
   const std::string out = temp_path("dds-config-out.xml");
   const std::string command = std::string(CIMARL_BINARY) +

@@ -185,5 +185,34 @@ TEST(DdsValidation, SequenceTrackerCountsGapsRepeatsRestarts) {
   EXPECT_EQ(tracker.restarts(), 1u);
 }
 
+TEST(DdsValidation, SequenceTrackerCountsEachWorkerApart) {
+  SequenceTracker tracker;
+  tracker.observe(7, 0, 100, 3);
+  tracker.observe(7, 1, 100, 4);
+  tracker.observe(7, 3, 50, 6);  // batch 2 lost
+  tracker.observe(9, 0, 20, 1);
+  tracker.observe(9, 1, 20, 2);
+  tracker.observe(9, 1, 20, 2);  // delivered twice
+  tracker.observe(9, 0, 20, 2);  // restarted
+  ASSERT_EQ(tracker.workers().size(), 2u);
+  const WorkerSequence& a = tracker.workers().at(7);
+  EXPECT_EQ(a.batches, 3u);
+  EXPECT_EQ(a.transitions, 250u);
+  EXPECT_EQ(a.gaps, 1u);
+  EXPECT_EQ(a.repeats, 0u);
+  EXPECT_EQ(a.next_expected, 4u);
+  EXPECT_EQ(a.policy_version, 6u);
+  const WorkerSequence& b = tracker.workers().at(9);
+  EXPECT_EQ(b.batches, 4u);
+  EXPECT_EQ(b.transitions, 80u);
+  EXPECT_EQ(b.gaps, 0u);
+  EXPECT_EQ(b.repeats, 1u);
+  EXPECT_EQ(b.restarts, 1u);
+  EXPECT_EQ(b.next_expected, 1u);
+  EXPECT_EQ(tracker.gaps(), 1u);
+  EXPECT_EQ(tracker.repeats(), 1u);
+  EXPECT_EQ(tracker.restarts(), 1u);
+}
+
 }  // namespace
 }  // namespace cimarl::dds

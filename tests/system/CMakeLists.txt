@@ -12,6 +12,21 @@ add_test(NAME system.netns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.sh $<T
          ${PROJECT_SOURCE_DIR}/configs/maddpg_simple_spread.pbtxt)
 set_tests_properties(system.netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 ENVIRONMENT "CYCLONEDDS_URI=")
 
+# Many workers on simulated hosts (scale_test.sh, sim_hosts.sh): 4 namespaces on a bridge,
+# 8 workers; and a host's link taken down and brought back while another's never comes back.
+# Each starts 10 processes: the two never run at the same time on CI's 2 cores.
+foreach(mode steady linkdown)
+  if(mode STREQUAL "steady")
+    set(name system.scale)
+  else()
+    set(name system.scale_${mode})
+  endif()
+  add_test(NAME ${name} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scale_test.sh $<TARGET_FILE:cimarl>
+           ${PROJECT_SOURCE_DIR}/configs/maddpg_simple_spread.pbtxt ${mode} 4 8)
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 170 RESOURCE_LOCK sim_hosts
+                       ENVIRONMENT "CYCLONEDDS_URI=")
+endforeach()
+
 # Benchmarks of the distributed roles (bench/distributed_bench.sh runs them); defined here,
 # not in bench/CMakeLists.txt, so the system owns its benchmarks.
 if(CIMARL_BUILD_BENCH)
