@@ -22,7 +22,7 @@ mode=${3:?usage: scale_test.sh CIMARL_BINARY CONFIG steady|linkdown [HOSTS WORKE
 hosts=${4:-4}
 workers=${5:-8}
 lease=3
-max_lag=${CIMARL_SCALE_MAX_LAG:-50}
+max_lag=${CIMARL_SCALE_MAX_LAG:-20}
 # shellcheck source=tests/system/sim_hosts.sh
 source "$(dirname "$0")/sim_hosts.sh"
 
@@ -136,10 +136,11 @@ fi
 
 # Stop in order: the workers (host 3's are cut off, they stop by themselves on SIGTERM too),
 # then learner and replay, which write their final counts.
-kill -TERM "${worker_pids[@]}" 2>/dev/null
+# SIGTERM to each cimarl itself, the child of its `timeout` (which would exit 143 if signalled).
+for p in "${worker_pids[@]}"; do pkill -TERM -P "$p"; done
 for p in "${worker_pids[@]}"; do wait "$p"; done
 worker_pids=()
-kill -TERM "${pids[@]}"
+for p in "${pids[@]}"; do pkill -TERM -P "$p"; done
 wait "${pids[1]}"; learner_rc=$?
 wait "${pids[0]}"; replay_rc=$?
 pids=()

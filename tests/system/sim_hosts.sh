@@ -23,7 +23,7 @@ sim_claim_domain() {
   SIM_DOMAIN=
   for i in $(seq 0 179); do
     d=$((20 + (tag + i) % 180))
-    exec 9>>"$lock_dir/$d.lock" 2>/dev/null || continue
+    { exec 9>>"$lock_dir/$d.lock"; } 2>/dev/null || continue  # fd 2 restored after
     if flock -n 9; then SIM_DOMAIN=$d; return 0; fi
     exec 9>&-
   done
