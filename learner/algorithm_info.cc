@@ -32,7 +32,7 @@ const AlgorithmInfo& algorithm_info(const std::string& name) {
 
 int batches_per_round(const config::ExperimentConfig& cfg, const TransitionLayout& layout) {
   return algorithm_info(cfg.algorithm()).family == AlgorithmFamily::kActorCritic ? layout.n_agents
-                                                                                  : 1;
+                                                                                 : 1;
 }
 
 }  // namespace cimarl

@@ -45,8 +45,8 @@ struct ReplayCounters {
 // the file is not a snapshot, is truncated before the header or fails a checksum.
 struct ReplaySnapshotState {
   uint64_t gaps = 0, repeats = 0, restarts = 0;
-  std::unordered_map<uint32_t, uint64_t> next_expected;  // per worker id
-  size_t buffer_offset = 0;                              // where the ReplayBuffer's bytes start
+  std::unordered_map<uint32_t, dds::WorkerSequence> workers;  // by worker id
+  size_t buffer_offset = 0;  // where the ReplayBuffer's bytes start
   ReplayBuffer::HeaderInfo buffer{};
 };
 ReplaySnapshotState read_replay_snapshot_state(const std::string& bytes, const std::string& origin);
@@ -69,6 +69,10 @@ class ReplayService {
   ReplayCounters counters() const;
   const dds::DropCounter& drops() const { return drops_; }
   std::string snapshot_path() const;
+  // <run_dir>/replay_workers.json: per worker batches, transitions, gaps, repeats, restarts
+  // stored (SequenceTracker), rewritten every second and at the stop.
+  std::string worker_report_path() const;
+  void write_worker_report();
 
  private:
   struct PendingRequest {
@@ -107,6 +111,7 @@ class ReplayService {
   double last_snapshot_s_ = 0;
   double last_budget_status_s_ = 0;
   double last_status_s_ = 0;
+  double last_worker_report_s_ = 0;
 };
 
 }  // namespace cimarl
