@@ -61,6 +61,7 @@ function(cimarl_proto_library name)
 endfunction()
 
 add_subdirectory(common)
+add_subdirectory(nn)
 add_subdirectory(sim)
 add_subdirectory(learner)
 add_subdirectory(replay)

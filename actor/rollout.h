@@ -9,7 +9,7 @@
 
 #include "common/random.h"
 #include "common/thread_pool.h"
-#include "learner/policy.h"
+#include "nn/policy.h"
 #include "replay/transition.h"
 #include "sim/env.h"
 

@@ -3,7 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "learner/algorithm.h"
-#include "learner/policy.h"
+#include "nn/policy.h"
 
 namespace cimarl {
 namespace {

@@ -6,10 +6,10 @@
 #include <vector>
 
 #include "common/random.h"
-#include "learner/nn/mlp.h"
-#include "learner/nn/optim.h"
-#include "learner/policy.h"
 #include "learner/proto/checkpoint.pb.h"
+#include "nn/mlp.h"
+#include "nn/optim.h"
+#include "nn/policy.h"
 
 namespace cimarl {
 

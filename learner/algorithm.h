@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "common/proto/config.pb.h"
-#include "learner/policy.h"
 #include "learner/proto/checkpoint.pb.h"
+#include "nn/policy.h"
 #include "replay/transition.h"
 
 namespace cimarl {
@@ -47,7 +47,7 @@ class Algorithm {
 };
 
 // Makes the algorithm cfg.algorithm() for the given transition layout (algorithm_factory.cc;
-// the names and what other roles know of each: learner/algorithm_info.h).
+// the names and what other roles know of each: common/algorithm_info.h).
 std::unique_ptr<Algorithm> make_algorithm(const config::ExperimentConfig& cfg,
                                           const TransitionLayout& layout);
 

@@ -1,9 +1,9 @@
 // make_algorithm: the one place that knows every algorithm class.
 #include <memory>
 
+#include "common/algorithm_info.h"
 #include "learner/actor_critic.h"
 #include "learner/algorithm.h"
-#include "learner/algorithm_info.h"
 #include "learner/maac.h"
 
 namespace cimarl {

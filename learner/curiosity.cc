@@ -4,8 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "learner/nn/functions.h"
 #include "learner/state_io.h"
+#include "nn/functions.h"
 
 namespace cimarl {
 

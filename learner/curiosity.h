@@ -24,9 +24,9 @@
 #include "common/random.h"
 #include "learner/algorithm.h"
 #include "learner/intrinsic_reward.h"
-#include "learner/nn/mlp.h"
-#include "learner/nn/optim.h"
 #include "learner/running_stats.h"
+#include "nn/mlp.h"
+#include "nn/optim.h"
 #include "replay/transition.h"
 
 namespace cimarl {

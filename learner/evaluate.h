@@ -8,7 +8,7 @@
 
 #include "common/proto/config.pb.h"
 #include "common/random_streams.h"
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 #include "sim/env.h"
 
 namespace cimarl {

@@ -7,8 +7,8 @@
 
 #include "common/random_streams.h"
 #include "learner/curiosity.h"
-#include "learner/nn/functions.h"
 #include "learner/state_io.h"
+#include "nn/functions.h"
 
 namespace cimarl {
 namespace {

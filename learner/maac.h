@@ -45,8 +45,8 @@
 #include "learner/actor_set.h"
 #include "learner/algorithm.h"
 #include "learner/intrinsic_reward.h"
-#include "learner/nn/mlp.h"
-#include "learner/nn/optim.h"
+#include "nn/mlp.h"
+#include "nn/optim.h"
 
 namespace cimarl {
 

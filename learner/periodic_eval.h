@@ -9,7 +9,7 @@
 
 #include "common/proto/config.pb.h"
 #include "learner/algorithm.h"
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 #include "sim/env.h"
 
 namespace cimarl {

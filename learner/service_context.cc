@@ -6,8 +6,8 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "common/algorithm_info.h"
 #include "common/dds/error.h"
-#include "learner/algorithm_info.h"
 #include "sim/env.h"
 
 namespace cimarl {

@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "common/random.h"
-#include "learner/nn/optim.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "learner/running_stats.h"
+#include "nn/optim.h"
 
 namespace cimarl {
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "learner/evaluate.h"
-#include "learner/policy.h"
+#include "nn/policy.h"
 
 namespace cimarl::render {
 namespace {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "common/proto/config.pb.h"
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 #include "sim/env.h"
 #include "sim/scene.h"
 

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "common/thread_pool.h"
-#include "learner/policy.h"
+#include "nn/policy.h"
 #include "tests/support/count_allocations.h"
 
 namespace cimarl {

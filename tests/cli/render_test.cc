@@ -12,7 +12,7 @@
 #include "cli/render/draw.h"
 #include "cli/render/episode_trace.h"
 #include "common/files.h"
-#include "learner/policy.h"
+#include "nn/policy.h"
 #include "tests/support/cli_dir_test.h"
 #include "tests/support/run_cli.h"
 

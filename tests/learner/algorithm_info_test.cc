@@ -1,6 +1,6 @@
-// learner/algorithm_info.h against the algorithms themselves: what the replay service is
+// common/algorithm_info.h against the algorithms themselves: what the replay service is
 // told of each (batches per round, the actors' action mode) is what the built one does.
-#include "learner/algorithm_info.h"
+#include "common/algorithm_info.h"
 
 #include <stdexcept>
 #include <string>
@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "learner/algorithm.h"
-#include "learner/policy.h"
+#include "nn/policy.h"
 
 namespace cimarl {
 namespace {

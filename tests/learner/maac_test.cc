@@ -12,8 +12,8 @@
 #include <gtest/gtest.h>
 
 #include "learner/evaluate.h"
-#include "learner/nn/functions.h"
 #include "learner/trainer.h"
+#include "nn/functions.h"
 
 namespace cimarl {
 namespace {

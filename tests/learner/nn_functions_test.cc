@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "common/random.h"
-#include "learner/nn/functions.h"
+#include "nn/functions.h"
 
 namespace cimarl::nn {
 namespace {

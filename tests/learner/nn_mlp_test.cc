@@ -11,8 +11,8 @@
 #include <gtest/gtest.h>
 
 #include "common/random.h"
-#include "learner/nn/functions.h"
-#include "learner/nn/mlp.h"
+#include "nn/functions.h"
+#include "nn/mlp.h"
 
 namespace cimarl::nn {
 namespace {

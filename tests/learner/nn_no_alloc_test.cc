@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 #include "common/random.h"
-#include "learner/nn/functions.h"
-#include "learner/nn/mlp.h"
-#include "learner/nn/optim.h"
+#include "nn/functions.h"
+#include "nn/mlp.h"
+#include "nn/optim.h"
 #include "tests/support/count_allocations.h"
 
 namespace cimarl::nn {

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "learner/nn/optim.h"
+#include "nn/optim.h"
 
 namespace cimarl::nn {
 namespace {

@@ -1,4 +1,4 @@
-#include "learner/nn/functions.h"
+#include "nn/functions.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,11 +1,11 @@
-#include "learner/policy.h"
+#include "nn/policy.h"
 
 #include <algorithm>
 #include <stdexcept>
 #include <string>
 
-#include "learner/algorithm_info.h"
-#include "learner/nn/functions.h"
+#include "common/algorithm_info.h"
+#include "nn/functions.h"
 
 namespace cimarl {
 namespace {

@@ -1,4 +1,4 @@
-#include "learner/algorithm_info.h"
+#include "common/algorithm_info.h"
 
 #include <iterator>
 #include <stdexcept>

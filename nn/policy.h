@@ -9,7 +9,7 @@
 
 #include "common/random.h"
 #include "common/thread_pool.h"
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 
 namespace cimarl {
 

@@ -2,7 +2,7 @@
 #pragma once
 
 #include "common/random.h"
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 
 namespace cimarl::nn {
 

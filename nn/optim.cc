@@ -1,4 +1,4 @@
-#include "learner/nn/optim.h"
+#include "nn/optim.h"
 
 #include <cmath>
 #include <stdexcept>

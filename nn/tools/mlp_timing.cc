@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "common/random.h"
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 
 namespace {
 

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "learner/nn/mlp.h"
+#include "nn/mlp.h"
 
 namespace cimarl::nn {
 
