@@ -61,7 +61,7 @@ proto::Checkpoint decode_checkpoint(const std::string& bytes, const std::string&
     throw CheckpointError(origin + ": checkpoint has " + std::to_string(have - env.length) +
                           " trailing bytes (corrupted)");
   }
-  if (crc32c(bytes.data() + sizeof(env), env.length) != env.crc) {
+  if (checksum_refused(env.crc, crc32c(bytes.data() + sizeof(env), env.length))) {
     throw CheckpointError(origin + ": checkpoint corrupted (checksum mismatch)");
   }
   proto::Checkpoint ckpt;

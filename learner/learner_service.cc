@@ -158,11 +158,8 @@ void LearnerService::ensure_requests() {
 }
 
 void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
-  dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.shape);
-  if (reason == dds::DropReason::kNone &&
-      msg.transitions.count != static_cast<uint32_t>(ctx_.cfg.train().batch_size())) {
-    reason = dds::DropReason::kBadSize;
-  }
+  const dds::DropReason reason = dds::validate(
+      msg, ctx_.identity, ctx_.shape, static_cast<uint32_t>(ctx_.cfg.train().batch_size()));
   if (reason != dds::DropReason::kNone) {
     drops_.count(reason, "topic cimarl/sample_batches, request " + std::to_string(msg.request_id));
     return;

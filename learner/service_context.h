@@ -1,7 +1,7 @@
 // What every distributed role (replay, learner, rollout worker, launcher) derives from the
 // experiment configuration: who it is on the wire (run id, fingerprint), the transition
-// shapes, the update schedule; plus the pieces they share (row <-> wire conversion, the
-// Status heartbeat, waiting on several readers at once).
+// shapes, the update schedule; plus the pieces they share (the Status heartbeat, waiting on
+// several readers at once; row <-> wire conversion is in common/dds/transition_rows.h).
 #pragma once
 
 #include <chrono>
@@ -13,6 +13,7 @@
 
 #include "common/dds/endpoint.h"
 #include "common/dds/messages.h"
+#include "common/dds/transition_rows.h"
 #include "common/dds/validation.h"
 #include "common/proto/config.pb.h"
 #include "replay/transition.h"
@@ -37,16 +38,6 @@ ServiceContext make_service_context(const config::ExperimentConfig& cfg);
 
 // A run id unique on this host and time ("<algo>-<yyyymmdd-hhmmss>-<pid>").
 std::string generate_run_id(const config::ExperimentConfig& cfg);
-
-// Wire block (validated) -> `count` rows of the replay layout.
-void block_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
-                   float* rows);
-// Transitions [first, first + count) of the block -> `count` rows.
-void block_range_to_rows(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout,
-                         uint32_t first, uint32_t count, float* rows);
-// `count` rows -> arrays[first .. first+count) (arrays already sized for them).
-void rows_to_arrays(const float* rows, uint32_t count, const TransitionLayout& layout,
-                    uint32_t first, dds::TransitionArrays& arrays);
 
 // Seconds on the monotonic clock since an arbitrary origin.
 double monotonic_seconds();

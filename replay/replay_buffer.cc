@@ -92,7 +92,7 @@ std::string ReplayBuffer::serialize_header() const {
   return std::string(reinterpret_cast<const char*>(&h), sizeof(h));
 }
 
-void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) {
+void ReplayBuffer::restore(std::string_view bytes, const std::string& origin) {
   SnapshotHeader h{};
   if (bytes.size() < sizeof(h)) {
     throw std::runtime_error(origin + ": replay snapshot truncated (" +
@@ -101,7 +101,7 @@ void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) 
   }
   std::memcpy(&h, bytes.data(), sizeof(h));
   if (h.magic != kSnapshotMagic) throw std::runtime_error(origin + ": not a replay snapshot");
-  if (h.header_crc != crc32c(&h, offsetof(SnapshotHeader, header_crc))) {
+  if (checksum_refused(h.header_crc, crc32c(&h, offsetof(SnapshotHeader, header_crc)))) {
     throw std::runtime_error(origin + ": replay snapshot header corrupted (checksum mismatch)");
   }
   const TransitionLayout stored{h.n_agents, h.obs_dim, h.act_dim};
@@ -121,7 +121,7 @@ void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) 
                              std::to_string(bytes.size()) + " bytes, expected " +
                              std::to_string(sizeof(h) + body) + ")");
   }
-  if (crc32c(bytes.data() + sizeof(h), body) != h.crc) {
+  if (checksum_refused(h.crc, crc32c(bytes.data() + sizeof(h), body))) {
     throw std::runtime_error(origin + ": replay snapshot corrupted (checksum mismatch)");
   }
   std::memcpy(data_.get(), bytes.data() + sizeof(h), body);

@@ -58,7 +58,7 @@ class ReplayBuffer {
   // stored rows (valid until the buffer changes). header + rows == serialize().
   std::string serialize_header() const;
   std::string_view serialized_rows() const;
-  void restore(const std::string& bytes, const std::string& origin);
+  void restore(std::string_view bytes, const std::string& origin);
 
  private:
   TransitionLayout layout_;

@@ -11,25 +11,16 @@
 
 #include "common/checksum.h"
 #include "common/files.h"
+#include "replay/service_snapshot.h"
 
 namespace cimarl {
 namespace {
 
 constexpr uint64_t kReplaySampleStream = 0x5101;
-constexpr char kSnapshotMagic[8] = {'C', 'I', 'M', 'R', 'S', 'V', 'C', '1'};
 constexpr uint32_t kMaxRequestBatchSize = 1u << 16;
 constexpr uint32_t kMaxRequestBatches = 1024;
 constexpr int kServeWriteAttempts = 3;
 constexpr double kBudgetStatusMinPeriodS = 0.002;
-
-void put_u64(std::string& out, uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); }
-uint64_t get_u64(const std::string& in, size_t& at, const std::string& origin) {
-  if (at + 8 > in.size()) throw std::runtime_error(origin + ": replay service state truncated");
-  uint64_t v;
-  std::memcpy(&v, in.data() + at, 8);
-  at += 8;
-  return v;
-}
 
 }  // namespace
 
@@ -60,33 +51,11 @@ void ReplayService::restore_snapshot() {
   const std::string path = snapshot_path();
   if (!std::filesystem::exists(path)) return;
   try {
-    const std::string bytes = read_file(path);
-    if (bytes.size() < 12 || std::memcmp(bytes.data(), kSnapshotMagic, 8) != 0) {
-      throw std::runtime_error(path + ": not a replay service snapshot");
-    }
-    uint32_t state_len;
-    std::memcpy(&state_len, bytes.data() + 8, 4);
-    if (12 + static_cast<size_t>(state_len) + 4 > bytes.size()) {
-      throw std::runtime_error(path + ": replay service snapshot truncated");
-    }
-    const std::string state = bytes.substr(12, state_len);
-    uint32_t crc;
-    std::memcpy(&crc, bytes.data() + 12 + state_len, 4);
-    if (crc != crc32c(state.data(), state.size())) {
-      throw std::runtime_error(path + ": replay service state corrupted (checksum mismatch)");
-    }
-    size_t at = 0;
-    const uint64_t gaps = get_u64(state, at, path), repeats = get_u64(state, at, path),
-                   restarts = get_u64(state, at, path), workers = get_u64(state, at, path);
-    std::unordered_map<uint32_t, uint64_t> next_expected;
-    for (uint64_t i = 0; i < workers; ++i) {
-      const uint64_t id = get_u64(state, at, path);
-      next_expected[static_cast<uint32_t>(id)] = get_u64(state, at, path);
-    }
-    ReplayBuffer restored(ctx_.layout, ctx_.cfg.train().replay_capacity());
-    restored.restore(bytes.substr(12 + state_len + 4), path);  // verifies its own checksum
-    buffer_ = std::move(restored);
-    sequences_.restore(std::move(next_expected), gaps, repeats, restarts);
+    ServiceSnapshot restored = decode_service_snapshot(read_file(path), ctx_.layout,
+                                                       ctx_.cfg.train().replay_capacity(), path);
+    buffer_ = std::move(restored.buffer);
+    SequenceState& seq = restored.sequences;
+    sequences_.restore(std::move(seq.next_expected), seq.gaps, seq.repeats, seq.restarts);
     transitions_restored_ = static_cast<uint64_t>(buffer_.total_added());
     // Rounds the old process allowed are not granted again: the learner has had them.
     batches_credit_offset_ = batches_allowed();
@@ -100,22 +69,9 @@ void ReplayService::restore_snapshot() {
 void ReplayService::snapshot() {
   if (options_.run_dir.empty()) return;
   const double t0 = monotonic_seconds();
-  std::string state;
-  put_u64(state, sequences_.gaps());
-  put_u64(state, sequences_.repeats());
-  put_u64(state, sequences_.restarts());
-  put_u64(state, sequences_.next_expected().size());
-  for (const auto& [id, next] : sequences_.next_expected()) {
-    put_u64(state, id);
-    put_u64(state, next);
-  }
-  std::string out(kSnapshotMagic, 8);
-  const uint32_t len = static_cast<uint32_t>(state.size());
-  out.append(reinterpret_cast<const char*>(&len), 4);
-  out += state;
-  const uint32_t crc = crc32c(state.data(), state.size());
-  out.append(reinterpret_cast<const char*>(&crc), 4);
-  out += buffer_.serialize_header();
+  const std::string out = encode_service_snapshot_head(
+      {sequences_.gaps(), sequences_.repeats(), sequences_.restarts(), sequences_.next_expected()},
+      buffer_);
   make_dirs(options_.run_dir);
   write_file_atomic(snapshot_path(), {out, buffer_.serialized_rows()});
   ++snapshots_;

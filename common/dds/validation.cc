@@ -124,6 +124,12 @@ DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
   return validate_block(msg.transitions, expected);
 }
 
+DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
+                    const TransitionShape& expected, uint32_t batch_size) {
+  if (const DropReason r = validate(msg, self, expected); r != DropReason::kNone) return r;
+  return msg.transitions.count == batch_size ? DropReason::kNone : DropReason::kBadSize;
+}
+
 DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
                     uint32_t expected_num_params) {
   if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
@@ -146,7 +152,8 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self) {
       r != DropReason::kNone) {
     return r;
   }
-  if (msg.episode_metrics._length > 0 && msg.episode_metrics._buffer == nullptr) {
+  if (msg.role == nullptr || msg.experiment == nullptr ||
+      (msg.episode_metrics._length > 0 && msg.episode_metrics._buffer == nullptr)) {
     return DropReason::kBadSize;
   }
   if (!std::isfinite(msg.episode_return)) return DropReason::kNonFinite;

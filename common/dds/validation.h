@@ -71,10 +71,13 @@ DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& se
 DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self);
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
                     const TransitionShape& expected);
+// And exactly `batch_size` transitions (what the learner asked for).
+DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
+                    const TransitionShape& expected, uint32_t batch_size);
 // expected_num_params = 0 accepts any size.
 DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
                     uint32_t expected_num_params);
-// Any number of episode metrics (finite).
+// Role and experiment present; any number of episode metrics (finite).
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self);
 // And episode_metrics empty or one value per name of the scenario's `n_metrics`.
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint32_t n_metrics);

@@ -56,7 +56,7 @@ RecordScan scan_records(std::string_view bytes) {
     }
     const char* p = bytes.data() + at;
     const uint32_t length_crc = static_cast<uint32_t>(get_le(p + 8, 4));
-    if (masked_crc32c(p, 8) != length_crc) {
+    if (checksum_refused(length_crc, masked_crc32c(p, 8))) {
       stop(ScanStatus::kCorrupt, "length CRC mismatch (stored " + hex(length_crc) + ", computed " +
                                      hex(masked_crc32c(p, 8)) + ")");
       break;
@@ -71,7 +71,7 @@ RecordScan scan_records(std::string_view bytes) {
     const char* payload = p + kHeaderBytes;
     const uint32_t stored = static_cast<uint32_t>(get_le(payload + length, 4));
     const uint32_t computed = masked_crc32c(payload, length);
-    if (stored != computed) {
+    if (checksum_refused(stored, computed)) {
       stop(ScanStatus::kCorrupt,
            "payload CRC mismatch (stored " + hex(stored) + ", computed " + hex(computed) + ")");
       break;

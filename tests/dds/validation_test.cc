@@ -154,10 +154,12 @@ TEST(DdsValidation, FingerprintDependsOnEveryField) {
 }
 
 TEST(DdsValidation, StatusEpisodeMetricsChecked) {
-  std::string run_id = "run-a";
+  std::string run_id = "run-a", role = "worker", experiment = "scenario=x";
   cimarl_msg_Status st{};
   st.run_id = const_cast<char*>(run_id.c_str());
   st.fingerprint = 77;
+  st.role = role.data();
+  st.experiment = experiment.data();
   EXPECT_EQ(validate(st, kSelf, 3), DropReason::kNone);  // no episodes run: no metrics
   std::vector<double> metrics = {0.5, 0.1, 231.0};
   st.episode_metrics = borrow_sequence(metrics.data(), metrics.size());
@@ -169,6 +171,37 @@ TEST(DdsValidation, StatusEpisodeMetricsChecked) {
   st.episode_metrics._length = 0;
   st.episode_return = std::nan("");
   EXPECT_EQ(validate(st, kSelf, 3), DropReason::kNonFinite);
+}
+
+// Every reader makes a std::string of the role (on_status, take_statuses): a Status without
+// one is dropped, not dereferenced.
+TEST(DdsValidation, StatusWithoutRoleOrExperimentDropped) {
+  std::string run_id = "run-a", role = "replay", experiment = "scenario=x";
+  cimarl_msg_Status st{};
+  st.run_id = const_cast<char*>(run_id.c_str());
+  st.fingerprint = 77;
+  st.role = role.data();
+  st.experiment = experiment.data();
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kNone);
+  st.role = nullptr;
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kBadSize);
+  st.role = role.data();
+  st.experiment = nullptr;
+  EXPECT_EQ(validate(st, kSelf), DropReason::kBadSize);
+}
+
+// The learner takes only batches of the size it asked for (learner_service.cc on_batch).
+TEST(DdsValidation, SampleBatchOfAnotherSizeDropped) {
+  BatchFixture f;  // 5 transitions
+  cimarl_msg_SampleBatch b{};
+  b.run_id = f.msg.run_id;
+  b.fingerprint = f.msg.fingerprint;
+  b.transitions = f.msg.transitions;
+  EXPECT_EQ(validate(b, kSelf, kShape), DropReason::kNone);
+  EXPECT_EQ(validate(b, kSelf, kShape, 5), DropReason::kNone);
+  EXPECT_EQ(validate(b, kSelf, kShape, 4), DropReason::kBadSize);
+  b.fingerprint = 78;  // identity is checked first
+  EXPECT_EQ(validate(b, kSelf, kShape, 4), DropReason::kFingerprintMismatch);
 }
 
 TEST(DdsValidation, SequenceTrackerCountsGapsRepeatsRestarts) {
