@@ -13,6 +13,22 @@ endif()
 option(CIMARL_NATIVE "Optimise for the CPU of the building machine (-march=native)" ON)
 option(CIMARL_BUILD_TESTS "Build the test suite" ON)
 option(CIMARL_BUILD_BENCH "Build the benchmarks" ON)
+# The fuzz build (docs/fuzzing.md, bench/fuzz.sh): clang, ASan + UBSan + libFuzzer coverage
+# on every target, and only the decoder libraries and tests/fuzz/ (target `fuzzers`).
+option(CIMARL_FUZZ "Build the libFuzzer targets of tests/fuzz/ instead of the project" OFF)
+if(CIMARL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CIMARL_FUZZ needs clang (CC=clang-14 CXX=clang++-14), not "
+                        "${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  set(CIMARL_BUILD_TESTS OFF)
+  set(CIMARL_BUILD_BENCH OFF)
+  add_compile_options(-g -fno-omit-frame-pointer -fsanitize=address,undefined
+                      -fno-sanitize-recover=all -fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=address,undefined)
+  # libFuzzer's convention: decoders read past checksum mismatches (common/checksum.h).
+  add_compile_definitions(FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Protobuf REQUIRED)            # FindProtobuf module: Debian ships no config file
@@ -61,6 +77,13 @@ function(cimarl_proto_library name)
 endfunction()
 
 add_subdirectory(common)
+if(CIMARL_FUZZ)
+  add_subdirectory(idl)
+  add_subdirectory(replay)
+  add_subdirectory(learner)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(sim)
 add_subdirectory(learner)
 add_subdirectory(replay)

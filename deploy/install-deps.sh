@@ -21,6 +21,7 @@ packages=(
   gnuplot-nox                              # learning-curve pictures (bench/experiment)
   chromium                                 # cimarl report's page in a browser (bench/report_chromium.sh)
   clang-format clang-tidy                  # lint
+  clang-14 libclang-rt-14-dev libfuzzer-14-dev  # fuzz build: ASan, UBSan, libFuzzer (bench/fuzz.sh)
 )
 
 missing=()

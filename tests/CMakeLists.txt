@@ -28,3 +28,14 @@ add_test(NAME deploy.main_job
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(deploy.main_job PROPERTIES TIMEOUT 300
                      ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")
+
+# Every fuzz target a few seconds from its seed corpus (bench/fuzz.sh; the fuzz build, made
+# by deploy/build.sh, or here if missing or out of date). No DDS participant is created:
+# messages are decoded in memory. Skipped (77) only without clang-14/libFuzzer.
+set(CIMARL_FUZZ_BUILD_DIR ${PROJECT_BINARY_DIR}/fuzz-build CACHE PATH
+    "The fuzz build (clang, -DCIMARL_FUZZ=ON) that the test fuzz.smoke uses")
+add_test(NAME fuzz.smoke
+         COMMAND bash ${PROJECT_SOURCE_DIR}/bench/fuzz.sh --seconds 3
+                 --build-dir ${CIMARL_FUZZ_BUILD_DIR})
+set_tests_properties(fuzz.smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77
+                     ENVIRONMENT_MODIFICATION "CYCLONEDDS_URI=unset:")

@@ -1,0 +1,30 @@
+// The learner's receipt of a SampleBatch (learner/learner_service.cc on_batch): validate with
+// the batch size it asked for, then the rows into one batch slot.
+#include <spdlog/spdlog.h>
+
+#include "common/dds/transition_rows.h"
+#include "tests/fuzz/dds_fuzz.h"
+
+using namespace cimarl;
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  spdlog::set_level(spdlog::level::off);
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const fuzz::FuzzExperiment& e = fuzz::fuzz_experiment();
+  static dds::DropCounter drops("fuzz learner");
+  fuzz::with_message<cimarl_msg_SampleBatch>(
+      data, size, cimarl_msg_SampleBatch_desc, [&](const cimarl_msg_SampleBatch& msg) {
+        const dds::DropReason reason = dds::validate(msg, e.identity, e.shape, e.batch_size);
+        drops.count(reason, "topic cimarl/sample_batches");
+        if (reason != dds::DropReason::kNone) return;
+        CIMARL_FUZZ_CHECK(msg.transitions.count == e.batch_size);
+        // Exactly one slot of batch_size rows, as the learner holds them.
+        std::vector<float> slot(static_cast<size_t>(e.batch_size) * e.layout.row_width());
+        block_to_rows(msg.transitions, e.layout, slot.data());
+        fuzz::check_accepted_block(msg.transitions, e.layout);
+      });
+  return 0;
+}
