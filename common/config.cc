@@ -2,6 +2,8 @@
 
 #include <fstream>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>
@@ -50,7 +52,10 @@ void apply_override(config::ExperimentConfig& cfg, const std::string& assignment
   const std::string path = assignment.substr(0, eq);
   const std::string value = assignment.substr(eq + 1);
 
-  pb::Message* msg = &cfg;
+  // Worked on a copy, so that a refused override leaves `cfg` as it was (the walk below marks
+  // the sub-messages on its way present).
+  config::ExperimentConfig work = cfg;
+  pb::Message* msg = &work;
   std::string rest = path;
   while (true) {
     const auto dot = rest.find('.');
@@ -90,8 +95,20 @@ void apply_override(config::ExperimentConfig& cfg, const std::string& assignment
         throw ConfigError("--set " + path + ": bad value '" + value + "' for " +
                           field->type_name() + " field (" + errors.first() + ")");
       }
+      // The value is one value of this field: "1 algorithm: 'x'" would set a second one.
+      std::vector<const pb::FieldDescriptor*> set;
+      scratch->GetReflection()->ListFields(*scratch, &set);
+      if (set.size() != 1 || set[0] != field) {
+        throw ConfigError("--set " + path + ": value '" + value + "' is not one " +
+                          field->type_name() + " value (it sets other fields)");
+      }
       msg->MergeFrom(*scratch);
+      cfg = std::move(work);
       return;
+    }
+    if (field->cpp_type() != pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      throw ConfigError("--set " + path + ": '" + name + "' is a " + field->type_name() +
+                        " field, it has no field '" + rest.substr(dot + 1) + "'");
     }
     msg = msg->GetReflection()->MutableMessage(msg, field);
     rest = rest.substr(dot + 1);

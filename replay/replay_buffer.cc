@@ -115,6 +115,13 @@ void ReplayBuffer::restore(std::string_view bytes, const std::string& origin) {
     throw std::runtime_error(origin + ": replay snapshot counters invalid or above capacity " +
                              std::to_string(capacity_));
   }
+  // What a buffer can have written (found by tests/fuzz/replay_snapshot): at least the rows it
+  // holds were added.
+  if (h.total_added < h.size) {
+    throw std::runtime_error(origin + ": replay snapshot counters invalid (total_added " +
+                             std::to_string(h.total_added) + " below size " +
+                             std::to_string(h.size) + ")");
+  }
   const size_t body = static_cast<size_t>(h.size) * width_ * sizeof(float);
   if (bytes.size() != sizeof(h) + body) {
     throw std::runtime_error(origin + ": replay snapshot truncated or padded (" +

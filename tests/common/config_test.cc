@@ -60,6 +60,31 @@ TEST(Config, OverrideErrorsNameFieldAndValue) {
   EXPECT_NE(msg.find("is a message"), std::string::npos) << msg;
 }
 
+// Found by tests/fuzz/set_override: a path through a scalar ("seed.=1") made Protobuf's
+// reflection abort the process instead of refusing the flag.
+TEST(Config, OverridePathThroughAScalarIsRefused) {
+  config::ExperimentConfig cfg;
+  std::string msg = error_of([&] { apply_override(cfg, "seed.=1"); });
+  EXPECT_NE(msg.find("'seed' is a uint64 field"), std::string::npos) << msg;
+  msg = error_of([&] { apply_override(cfg, "train.gamma.x=1"); });
+  EXPECT_NE(msg.find("train.gamma.x"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no field 'x'"), std::string::npos) << msg;
+  EXPECT_EQ(cfg.SerializeAsString(), config::ExperimentConfig().SerializeAsString());
+}
+
+// A value is one value of the named field: text after it must not reach other fields.
+TEST(Config, OverrideValueCannotSetOtherFields) {
+  config::ExperimentConfig cfg;
+  std::string msg = error_of([&] { apply_override(cfg, "seed=1 algorithm: \"maac\""); });
+  EXPECT_NE(msg.find("--set seed"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("sets other fields"), std::string::npos) << msg;
+  msg = error_of([&] { apply_override(cfg, "train.batch_size=8\ngamma: 2"); });
+  EXPECT_NE(msg.find("sets other fields"), std::string::npos) << msg;
+  EXPECT_EQ(cfg.SerializeAsString(), config::ExperimentConfig().SerializeAsString());
+  apply_override(cfg, "dds.run_id=a b: 3");  // a string value is quoted whole
+  EXPECT_EQ(cfg.dds().run_id(), "a b: 3");
+}
+
 TEST(Config, ValidateNamesFieldAndValue) {
   config::ExperimentConfig cfg;
   cfg.mutable_train()->set_batch_size(0);

@@ -1,11 +1,15 @@
 #include "replay/replay_buffer.h"
 
 #include <algorithm>
+#include <cstddef>
+#include <cstring>
 #include <set>
 #include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "common/checksum.h"
 
 namespace cimarl {
 namespace {
@@ -135,6 +139,49 @@ TEST(ReplayBuffer, SnapshotRoundTripAndRefusals) {
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("layout"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace cimarl
+
+namespace cimarl {
+namespace {
+
+// The snapshot header as replay_buffer.cc writes it, to make files that no buffer writes.
+struct Header {
+  uint64_t magic;
+  int32_t n_agents, obs_dim, act_dim, width;
+  int64_t capacity, size, next, total_added;
+  uint32_t crc, header_crc;
+};
+
+std::string with_total_added(std::string snap, int64_t total_added) {
+  Header h;
+  std::memcpy(&h, snap.data(), sizeof(h));
+  h.total_added = total_added;
+  h.header_crc = crc32c(&h, offsetof(Header, header_crc));
+  std::memcpy(snap.data(), &h, sizeof(h));
+  return snap;
+}
+
+// Found by tests/fuzz/replay_snapshot: a header (checksummed) claiming fewer transitions ever
+// added than it holds was restored, and replay took its count as transitions_stored.
+TEST(ReplayBuffer, SnapshotWithFewerAddedThanHeldIsRefused) {
+  ReplayBuffer rb(kLayout, 10);
+  const auto a = rows_from(0, 4);
+  rb.add(a.data(), 4);
+  ReplayBuffer back(kLayout, 10);
+  back.restore(with_total_added(rb.serialize(), 4), "same");
+  EXPECT_EQ(back.total_added(), 4);
+  for (const int64_t bad : {int64_t{3}, int64_t{-1}}) {
+    try {
+      back.restore(with_total_added(rb.serialize(), bad), "x.snapshot");
+      FAIL() << "accepted total_added " << bad;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("x.snapshot"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("below size 4"), std::string::npos) << e.what();
+    }
   }
 }
 
