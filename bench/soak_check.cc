@@ -38,7 +38,7 @@
 #include "common/config.h"
 #include "common/files.h"
 #include "learner/checkpoint.h"
-#include "replay/replay_service.h"
+#include "replay/service_snapshot.h"
 
 namespace cimarl {
 namespace {
@@ -117,8 +117,9 @@ struct Checker {
       fail("replay kill " + std::to_string(index) + ": no snapshot copy recorded");
       return;
     }
-    const ReplaySnapshotState st = read_replay_snapshot_state(read_file(snap), snap);
-    const int64_t n_snap = st.buffer.total_added;
+    const ServiceSnapshotHead head = decode_service_snapshot_head(read_file(snap), snap);
+    const SequenceState& st = head.sequences;
+    const int64_t n_snap = head.buffer.total_added;
     // The snapshot is on its period: everything stored by (kill - period - 3 s) is in it.
     int64_t stored_before = 0;
     for (size_t i = 0; i < l && i < status.size(); ++i) {

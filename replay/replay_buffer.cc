@@ -104,13 +104,13 @@ ReplayBuffer::HeaderInfo ReplayBuffer::read_header(std::string_view bytes,
   }
   std::memcpy(&h, bytes.data(), sizeof(h));
   if (h.magic != kSnapshotMagic) throw std::runtime_error(origin + ": not a replay snapshot");
-  if (h.header_crc != crc32c(&h, offsetof(SnapshotHeader, header_crc))) {
+  if (checksum_refused(h.header_crc, crc32c(&h, offsetof(SnapshotHeader, header_crc)))) {
     throw std::runtime_error(origin + ": replay snapshot header corrupted (checksum mismatch)");
   }
   return {{h.n_agents, h.obs_dim, h.act_dim}, h.capacity, h.size, h.next, h.total_added, h.crc};
 }
 
-void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) {
+void ReplayBuffer::restore(std::string_view bytes, const std::string& origin) {
   const HeaderInfo h = read_header(bytes, origin);
   const TransitionLayout& stored = h.layout;
   if (stored != layout_) {
@@ -124,13 +124,20 @@ void ReplayBuffer::restore(const std::string& bytes, const std::string& origin) 
     throw std::runtime_error(origin + ": replay snapshot counters invalid or above capacity " +
                              std::to_string(capacity_));
   }
+  // What a buffer can have written (found by tests/fuzz/replay_snapshot): at least the rows it
+  // holds were added.
+  if (h.total_added < h.size) {
+    throw std::runtime_error(origin + ": replay snapshot counters invalid (total_added " +
+                             std::to_string(h.total_added) + " below size " +
+                             std::to_string(h.size) + ")");
+  }
   const size_t body = static_cast<size_t>(h.size) * width_ * sizeof(float);
   if (bytes.size() != kHeaderBytes + body) {
     throw std::runtime_error(origin + ": replay snapshot truncated or padded (" +
                              std::to_string(bytes.size()) + " bytes, expected " +
                              std::to_string(kHeaderBytes + body) + ")");
   }
-  if (crc32c(bytes.data() + kHeaderBytes, body) != h.rows_crc) {
+  if (checksum_refused(h.rows_crc, crc32c(bytes.data() + kHeaderBytes, body))) {
     throw std::runtime_error(origin + ": replay snapshot corrupted (checksum mismatch)");
   }
   std::memcpy(data_.get(), bytes.data() + kHeaderBytes, body);

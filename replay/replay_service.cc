@@ -13,11 +13,11 @@
 #include "common/checksum.h"
 #include "common/files.h"
 #include "common/random_streams.h"
+#include "replay/service_snapshot.h"
 
 namespace cimarl {
 namespace {
 
-constexpr char kSnapshotMagic[8] = {'C', 'I', 'M', 'R', 'S', 'V', 'C', '1'};
 constexpr uint32_t kMaxRequestBatchSize = 1u << 16;
 constexpr uint32_t kMaxRequestBatches = 1024;
 constexpr int kServeWriteAttempts = 3;
@@ -27,15 +27,6 @@ constexpr double kWorkerReportPeriodS = 1.0;
 // Wall clock, so that a test can line the report up with its own clock.
 double realtime_seconds() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-void put_u64(std::string& out, uint64_t v) { out.append(reinterpret_cast<const char*>(&v), 8); }
-uint64_t get_u64(const std::string& in, size_t& at, const std::string& origin) {
-  if (at + 8 > in.size()) throw std::runtime_error(origin + ": replay service state truncated");
-  uint64_t v;
-  std::memcpy(&v, in.data() + at, 8);
-  at += 8;
-  return v;
 }
 
 }  // namespace
@@ -63,59 +54,15 @@ std::string ReplayService::snapshot_path() const {
   return options_.run_dir + "/replay_service.snapshot";
 }
 
-ReplaySnapshotState read_replay_snapshot_state(const std::string& bytes,
-                                               const std::string& origin) {
-  if (bytes.size() < 12 || std::memcmp(bytes.data(), kSnapshotMagic, 8) != 0) {
-    throw std::runtime_error(origin + ": not a replay service snapshot");
-  }
-  uint32_t state_len;
-  std::memcpy(&state_len, bytes.data() + 8, 4);
-  if (12 + static_cast<size_t>(state_len) + 4 > bytes.size()) {
-    throw std::runtime_error(origin + ": replay service snapshot truncated");
-  }
-  const std::string state = bytes.substr(12, state_len);
-  uint32_t crc;
-  std::memcpy(&crc, bytes.data() + 12 + state_len, 4);
-  if (crc != crc32c(state.data(), state.size())) {
-    throw std::runtime_error(origin + ": replay service state corrupted (checksum mismatch)");
-  }
-  ReplaySnapshotState out;
-  size_t at = 0;
-  out.gaps = get_u64(state, at, origin);
-  out.repeats = get_u64(state, at, origin);
-  out.restarts = get_u64(state, at, origin);
-  const uint64_t workers = get_u64(state, at, origin);
-  std::vector<uint32_t> ids;
-  for (uint64_t i = 0; i < workers; ++i) {
-    const uint64_t id = get_u64(state, at, origin);
-    ids.push_back(static_cast<uint32_t>(id));
-    out.workers[static_cast<uint32_t>(id)].next_expected = get_u64(state, at, origin);
-  }
-  // Per-worker counters follow in snapshots since they were added (absent in older ones).
-  if (at < state.size()) {
-    for (const uint32_t id : ids) {
-      dds::WorkerSequence& w = out.workers[id];
-      for (uint64_t* field :
-           {&w.batches, &w.transitions, &w.gaps, &w.repeats, &w.restarts, &w.policy_version}) {
-        *field = get_u64(state, at, origin);
-      }
-    }
-  }
-  out.buffer_offset = 12 + state_len + 4;
-  out.buffer = ReplayBuffer::read_header(std::string_view(bytes).substr(out.buffer_offset), origin);
-  return out;
-}
-
 void ReplayService::restore_snapshot() {
   const std::string path = snapshot_path();
   if (!std::filesystem::exists(path)) return;
   try {
-    const std::string bytes = read_file(path);
-    ReplaySnapshotState st = read_replay_snapshot_state(bytes, path);
-    ReplayBuffer restored(ctx_.layout, ctx_.cfg.train().replay_capacity());
-    restored.restore(bytes.substr(st.buffer_offset), path);  // verifies its own checksum
-    buffer_ = std::move(restored);
-    sequences_.restore(std::move(st.workers), st.gaps, st.repeats, st.restarts);
+    ServiceSnapshot restored = decode_service_snapshot(read_file(path), ctx_.layout,
+                                                       ctx_.cfg.train().replay_capacity(), path);
+    buffer_ = std::move(restored.buffer);
+    SequenceState& seq = restored.sequences;
+    sequences_.restore(std::move(seq.workers), seq.gaps, seq.repeats, seq.restarts);
     transitions_restored_ = static_cast<uint64_t>(buffer_.total_added());
     // Rounds the old process allowed are not granted again: the learner has had them.
     batches_credit_offset_ = batches_allowed();
@@ -129,28 +76,9 @@ void ReplayService::restore_snapshot() {
 void ReplayService::snapshot() {
   if (options_.run_dir.empty()) return;
   const double t0 = monotonic_seconds();
-  std::string state;
-  put_u64(state, sequences_.gaps());
-  put_u64(state, sequences_.repeats());
-  put_u64(state, sequences_.restarts());
-  put_u64(state, sequences_.workers().size());
-  for (const auto& [id, w] : sequences_.workers()) {
-    put_u64(state, id);
-    put_u64(state, w.next_expected);
-  }
-  for (const auto& [id, w] : sequences_.workers()) {  // same order
-    for (const uint64_t field :
-         {w.batches, w.transitions, w.gaps, w.repeats, w.restarts, w.policy_version}) {
-      put_u64(state, field);
-    }
-  }
-  std::string out(kSnapshotMagic, 8);
-  const uint32_t len = static_cast<uint32_t>(state.size());
-  out.append(reinterpret_cast<const char*>(&len), 4);
-  out += state;
-  const uint32_t crc = crc32c(state.data(), state.size());
-  out.append(reinterpret_cast<const char*>(&crc), 4);
-  out += buffer_.serialize_header();
+  const std::string out = encode_service_snapshot_head(
+      {sequences_.gaps(), sequences_.repeats(), sequences_.restarts(), sequences_.workers()},
+      buffer_);
   make_dirs(options_.run_dir);
   write_file_atomic(snapshot_path(), {out, buffer_.serialized_rows()});
   ++snapshots_;

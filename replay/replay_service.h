@@ -39,18 +39,6 @@ struct ReplayCounters {
   uint64_t snapshots = 0;
 };
 
-// What <run>/replay_service.snapshot holds besides the rows: the sequence tracker's state
-// and the buffer's header (ReplayBuffer::read_header). `bytes` may stop after that header
-// (the first few KB of the file are enough). Throws std::runtime_error naming `origin` when
-// the file is not a snapshot, is truncated before the header or fails a checksum.
-struct ReplaySnapshotState {
-  uint64_t gaps = 0, repeats = 0, restarts = 0;
-  std::unordered_map<uint32_t, dds::WorkerSequence> workers;  // by worker id
-  size_t buffer_offset = 0;  // where the ReplayBuffer's bytes start
-  ReplayBuffer::HeaderInfo buffer{};
-};
-ReplaySnapshotState read_replay_snapshot_state(const std::string& bytes, const std::string& origin);
-
 class ReplayService {
  public:
   ReplayService(const ServiceContext& ctx, const dds::Participant& participant,

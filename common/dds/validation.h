@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "common/dds/messages.h"
+#include "common/worker_sequence.h"
 #include "idl/cimarl.h"
 
 namespace cimarl::dds {
@@ -71,10 +72,13 @@ DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& se
 DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self);
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
                     const TransitionShape& expected);
+// And exactly `batch_size` transitions (what the learner asked for).
+DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
+                    const TransitionShape& expected, uint32_t batch_size);
 // expected_num_params = 0 accepts any size.
 DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
                     uint32_t expected_num_params);
-// Any number of episode metrics (finite).
+// Role and experiment present; any number of episode metrics (finite).
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self);
 // And episode_metrics empty or one value per name of the scenario's `n_metrics`.
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint32_t n_metrics);
@@ -97,13 +101,7 @@ class DropCounter {
 // Per-worker sequence numbers of TransitionBatch: counts gaps (lost batches), repeats and
 // restarts (a worker that comes back begins again at 0), in total and per worker, with what
 // each worker's batches carried (replay reports them: replay_workers.json).
-struct WorkerSequence {
-  uint64_t next_expected = 0;  // the sequence number expected next
-  uint64_t batches = 0;        // batches observed (repeats included)
-  uint64_t transitions = 0;    // transitions in them
-  uint64_t gaps = 0, repeats = 0, restarts = 0;
-  uint64_t policy_version = 0;  // acting version of the latest batch
-};
+using cimarl::WorkerSequence;  // common/worker_sequence.h
 
 class SequenceTracker {
  public:

@@ -16,7 +16,7 @@
 
 #include "common/files.h"
 #include "learner/checkpoint.h"
-#include "replay/replay_service.h"
+#include "replay/service_snapshot.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {
@@ -34,7 +34,7 @@ using system_testing::wait_until;
 
 // The transitions a replay_service.snapshot holds (its buffer's header).
 int64_t snapshot_total_added(const std::string& path) {
-  return read_replay_snapshot_state(read_file(path), path).buffer.total_added;
+  return decode_service_snapshot_head(read_file(path), path).buffer.total_added;
 }
 
 TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
