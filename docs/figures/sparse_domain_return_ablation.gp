@@ -8,7 +8,15 @@ set format x '%.0s%c'
 set terminal pngcairo size 960,600 font 'Sans,11'
 set output 'sparse_domain_return_ablation.png'
 plot 'sparse_domain_return_ablation.dat' index 0 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#1f77b4' fs transparent solid 0.2 noborder notitle, \
-     '' index 0 using 1:2 with lines lc rgb '#1f77b4' lw 2 title 'CIMADDPG'
+     '' index 0 using 1:2 with lines lc rgb '#1f77b4' lw 2 title 'CIMADDPG', \
+     'sparse_domain_return_ablation.dat' index 1 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#d62728' fs transparent solid 0.2 noborder notitle, \
+     '' index 1 using 1:2 with lines lc rgb '#d62728' lw 2 title 'CIMADDPG no GCAM', \
+     'sparse_domain_return_ablation.dat' index 2 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#2ca02c' fs transparent solid 0.2 noborder notitle, \
+     '' index 2 using 1:2 with lines lc rgb '#2ca02c' lw 2 title 'CIMADDPG individual only', \
+     'sparse_domain_return_ablation.dat' index 3 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#ff7f0e' fs transparent solid 0.2 noborder notitle, \
+     '' index 3 using 1:2 with lines lc rgb '#ff7f0e' lw 2 title 'CIMADDPG single critic', \
+     'sparse_domain_return_ablation.dat' index 4 using 1:($2-$3):($2+$3) with filledcurves fc rgb '#9467bd' fs transparent solid 0.2 noborder notitle, \
+     '' index 4 using 1:2 with lines lc rgb '#9467bd' lw 2 title 'CI-MAAC'
 set output
 set terminal svg size 960,600 dynamic font 'Sans,11'
 set output 'sparse_domain_return_ablation.svg'
