@@ -122,6 +122,13 @@ void ReplayBuffer::restore(std::string_view bytes, const std::string& origin) {
                              std::to_string(h.total_added) + " below size " +
                              std::to_string(h.size) + ")");
   }
+  // Until it is full a ring writes row `size` next; another `next` would overwrite held rows
+  // and count rows never written as held (sampled from uninitialised memory).
+  if (h.size < h.capacity && h.next != h.size) {
+    throw std::runtime_error(origin + ": replay snapshot counters invalid (next " +
+                             std::to_string(h.next) + " in a ring of " + std::to_string(h.size) +
+                             " rows that is not full)");
+  }
   const size_t body = static_cast<size_t>(h.size) * width_ * sizeof(float);
   if (bytes.size() != sizeof(h) + body) {
     throw std::runtime_error(origin + ": replay snapshot truncated or padded (" +

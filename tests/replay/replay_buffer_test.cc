@@ -156,10 +156,11 @@ struct Header {
   uint32_t crc, header_crc;
 };
 
-std::string with_total_added(std::string snap, int64_t total_added) {
+std::string with_counters(std::string snap, int64_t total_added, int64_t next) {
   Header h;
   std::memcpy(&h, snap.data(), sizeof(h));
   h.total_added = total_added;
+  h.next = next;
   h.header_crc = crc32c(&h, offsetof(Header, header_crc));
   std::memcpy(snap.data(), &h, sizeof(h));
   return snap;
@@ -172,17 +173,39 @@ TEST(ReplayBuffer, SnapshotWithFewerAddedThanHeldIsRefused) {
   const auto a = rows_from(0, 4);
   rb.add(a.data(), 4);
   ReplayBuffer back(kLayout, 10);
-  back.restore(with_total_added(rb.serialize(), 4), "same");
+  back.restore(with_counters(rb.serialize(), 4, 4), "same");
   EXPECT_EQ(back.total_added(), 4);
   for (const int64_t bad : {int64_t{3}, int64_t{-1}}) {
     try {
-      back.restore(with_total_added(rb.serialize(), bad), "x.snapshot");
+      back.restore(with_counters(rb.serialize(), bad, 4), "x.snapshot");
       FAIL() << "accepted total_added " << bad;
     } catch (const std::runtime_error& e) {
       EXPECT_NE(std::string(e.what()).find("x.snapshot"), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("below size 4"), std::string::npos) << e.what();
     }
   }
+}
+
+// A ring that is not full goes on at row `size`: a snapshot saying otherwise (checksummed)
+// would have the next rows overwrite held ones while rows never written count as held.
+TEST(ReplayBuffer, SnapshotOfAPartFullRingWithAnotherNextIsRefused) {
+  ReplayBuffer rb(kLayout, 10);
+  const auto a = rows_from(0, 4);
+  rb.add(a.data(), 4);
+  ReplayBuffer back(kLayout, 10);
+  for (const int64_t bad : {int64_t{0}, int64_t{3}, int64_t{9}}) {
+    try {
+      back.restore(with_counters(rb.serialize(), 4, bad), "x.snapshot");
+      FAIL() << "accepted next " << bad;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("not full"), std::string::npos) << e.what();
+    }
+  }
+  ReplayBuffer full(kLayout, 10);  // a full ring may go on anywhere
+  const auto b = rows_from(0, 13);
+  full.add(b.data(), 13);
+  back.restore(with_counters(full.serialize(), 13, 7), "full");
+  EXPECT_EQ(back.size(), 10);
 }
 
 }  // namespace
