@@ -79,20 +79,22 @@ trap 'kill -KILL "$launch_pid" 2>/dev/null || true' EXIT
 
 lines() { [ -f "$run/status.jsonl" ] && wc -l <"$run/status.jsonl" || echo 0; }
 last_time() { tail -1 "$run/status.jsonl" 2>/dev/null | jq -r '.time_s // 0' 2>/dev/null || echo 0; }
-child_pid() { jq -r "$1" "$run/children.json" 2>/dev/null || echo -1; }
+# The roles by name (replay, learner, worker0, worker1, ...) and the pid launch lists for one.
+roles=(replay learner)
+for k in $(seq 0 $((workers - 1))); do roles+=("worker$k"); done
+role_pid() {
+  local path=".$1"
+  [[ $1 == worker* ]] && path=".workers[${1#worker}]"
+  jq -r "$path" "$run/children.json" 2>/dev/null || echo -1
+}
 echo "time_s,role,pid,rss_kb" >"$rec/memory.csv"
 sample_memory() {
-  local t role pid rss k
+  local t role pid rss
   t=$(last_time)
-  for role in replay learner; do
-    pid=$(child_pid ".$role")
+  for role in "${roles[@]}"; do
+    pid=$(role_pid "$role")
     rss=$(awk '/VmRSS/ {print $2}' "/proc/$pid/status" 2>/dev/null) && [ -n "$rss" ] &&
       echo "$t,$role,$pid,$rss" >>"$rec/memory.csv"
-  done
-  for k in $(seq 0 $((workers - 1))); do
-    pid=$(child_pid ".workers[$k]")
-    rss=$(awk '/VmRSS/ {print $2}' "/proc/$pid/status" 2>/dev/null) && [ -n "$rss" ] &&
-      echo "$t,worker$k,$pid,$rss" >>"$rec/memory.csv"
   done
   return 0
 }
@@ -114,10 +116,8 @@ while [ $SECONDS -lt $end ]; do
   kill -0 "$launch_pid" 2>/dev/null || { echo "soak.sh: launch ended during the soak:"; tail -20 "$out/launch.out"; break; }
   sample_memory
   if [ $SECONDS -ge $next_kill ] && [ $((SECONDS + 60)) -lt $end ]; then
-    roles=(replay learner)
-    for k in $(seq 0 $((workers - 1))); do roles+=("worker$k"); done
     role=${roles[$((RANDOM % ${#roles[@]}))]}
-    if [[ $role == worker* ]]; then pid=$(child_pid ".workers[${role#worker}]"); else pid=$(child_pid ".$role"); fi
+    pid=$(role_pid "$role")
     if [ "$pid" -gt 0 ] 2>/dev/null && kill -KILL "$pid" 2>/dev/null; then
       kills=$((kills + 1))
       line=$(lines)

@@ -281,7 +281,8 @@ struct Checker {
           !std::getline(ls, pid, ',') || !std::getline(ls, rss, ',')) {
         continue;
       }
-      if (std::stod(t) >= warmup_s) by_role[role].push_back({std::stod(t), std::stod(rss) / 1024});
+      const double time_s = std::stod(t);
+      if (time_s >= warmup_s) by_role[role].push_back({time_s, std::stod(rss) / 1024});
     }
     table << "\n| role | samples | max RSS first half (MB) | max RSS second half (MB) |\n"
              "|---|---|---|---|\n";
@@ -289,8 +290,10 @@ struct Checker {
       if (samples.size() < 4) continue;
       const double mid = (samples.front().first + samples.back().first) / 2;
       double first = 0, second = 0;
-      for (const auto& [t, mb] : samples)
-        (t < mid ? first : second) = std::max(t < mid ? first : second, mb);
+      for (const auto& [t, mb] : samples) {
+        double& half = t < mid ? first : second;
+        half = std::max(half, mb);
+      }
       char row[160];
       std::snprintf(row, sizeof(row), "| %s | %zu | %.1f | %.1f |\n", role.c_str(), samples.size(),
                     first, second);
