@@ -1,7 +1,10 @@
 #include "common/config.h"
 
+#include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -133,9 +136,30 @@ void require(bool ok, const std::string& origin, const std::string& field, T val
   }
 }
 
+// Every float field set in `m` (and its messages) is finite: NaN or infinity is no setting,
+// and fields without a range of their own (maac.reward_scale, curiosity.beta) would pass.
+void require_finite(const pb::Message& m, const std::string& prefix, const std::string& origin) {
+  const pb::Reflection* r = m.GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  r->ListFields(m, &fields);
+  for (const pb::FieldDescriptor* f : fields) {
+    if (f->is_repeated()) continue;  // the config has no repeated numbers
+    const std::string name = prefix + f->name();
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_FLOAT) {
+      require(std::isfinite(r->GetFloat(m, f)), origin, name, r->GetFloat(m, f), "must be finite");
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_DOUBLE) {
+      require(std::isfinite(r->GetDouble(m, f)), origin, name, r->GetDouble(m, f),
+              "must be finite");
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      require_finite(r->GetMessage(m, f), name + ".", origin);
+    }
+  }
+}
+
 }  // namespace
 
 void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
+  require_finite(cfg, "", origin);
   const auto& t = cfg.train();
   require(t.episodes() >= 0, origin, "train.episodes", t.episodes(), "must be >= 0");
   require(t.batch_size() > 0, origin, "train.batch_size", t.batch_size(), "must be > 0");

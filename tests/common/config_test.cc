@@ -99,6 +99,19 @@ TEST(Config, ValidateNamesFieldAndValue) {
   EXPECT_EQ(error_of([&] { validate(cfg, "ok"); }), "");
 }
 
+// NaN and infinity are refused in every float field, also in those without a range.
+TEST(Config, FloatsMustBeFinite) {
+  config::ExperimentConfig cfg;
+  apply_overrides(cfg, {"maac.reward_scale=inf"});
+  std::string msg = error_of([&] { validate(cfg, "run.pbtxt"); });
+  EXPECT_NE(msg.find("run.pbtxt: field maac.reward_scale = inf: must be finite"), std::string::npos)
+      << msg;
+  cfg = config::ExperimentConfig();
+  apply_overrides(cfg, {"env.goal_range=nan"});
+  msg = error_of([&] { validate(cfg, "run.pbtxt"); });
+  EXPECT_NE(msg.find("env.goal_range = nan"), std::string::npos) << msg;
+}
+
 TEST(Config, TextRoundTrip) {
   config::ExperimentConfig cfg;
   apply_overrides(cfg, {"train.batch_size=77", "seed=9"});
