@@ -1,5 +1,6 @@
 #include "common/dds/endpoint.h"
 
+#include <cstring>
 #include <string>
 
 #include "common/dds/error.h"
@@ -90,6 +91,13 @@ uint32_t WriterBase::matched_readers() const {
   return status.current_count;
 }
 
+uint32_t WriterBase::total_matched_readers() const {
+  dds_publication_matched_status_t status;
+  check_return(dds_get_publication_matched_status(writer_, &status),
+               std::string("reading the match status of the writer of ") + topic_name(kind_));
+  return status.total_count;
+}
+
 bool WriterBase::wait_for_readers(uint32_t count, std::chrono::nanoseconds timeout) const {
   return wait_for_status(dds_get_participant(writer_), writer_, DDS_PUBLICATION_MATCHED_STATUS,
                          timeout, std::string("waiting for readers of ") + topic_name(kind_),
@@ -110,11 +118,13 @@ ReaderBase::ReaderBase(const Participant& participant, TopicKind kind,
   samples_.assign(options.max_samples_per_take, nullptr);
   infos_.resize(options.max_samples_per_take);
   const QosPtr qos = make_qos(kind, options);
+  const QosPtr reader_qos = make_reader_qos(kind, options);
   const std::string what = std::string(" of ") + topic_name(kind);
   topic_ = create_topic(participant, kind, type, qos.get());
   try {
-    reader_ = check_entity(dds_create_reader(participant.handle(), topic_, qos.get(), nullptr),
-                           "creating a reader" + what);
+    reader_ =
+        check_entity(dds_create_reader(participant.handle(), topic_, reader_qos.get(), nullptr),
+                     "creating a reader" + what);
     read_condition_ = check_entity(dds_create_readcondition(reader_, DDS_ANY_STATE),
                                    "creating a read condition" + what);
     waitset_ = check_entity(dds_create_waitset(participant.handle()), "creating a waitset" + what);
@@ -165,6 +175,49 @@ bool ReaderBase::wait_for_writers(uint32_t count, std::chrono::nanoseconds timeo
   return wait_for_status(dds_get_participant(reader_), reader_, DDS_SUBSCRIPTION_MATCHED_STATUS,
                          timeout, std::string("waiting for writers of ") + topic_name(kind_),
                          [&] { return matched_writers() >= count; });
+}
+
+namespace {
+
+ParticipantGuid guid_of(const dds_builtintopic_endpoint_t& endpoint) {
+  ParticipantGuid g;
+  std::memcpy(g.data(), endpoint.participant_key.v, g.size());
+  return g;
+}
+
+}  // namespace
+
+std::optional<ParticipantGuid> writer_participant(const ReaderBase& reader,
+                                                  dds_instance_handle_t publication) {
+  dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader.handle(), publication);
+  if (e == nullptr) return std::nullopt;
+  const ParticipantGuid g = guid_of(*e);
+  dds_builtintopic_free_endpoint(e);
+  return g;
+}
+
+std::vector<ParticipantGuid> reader_participants(const WriterBase& writer) {
+  std::vector<dds_instance_handle_t> handles(8);
+  for (;;) {
+    const dds_return_t n =
+        dds_get_matched_subscriptions(writer.handle(), handles.data(), handles.size());
+    check_return(n, std::string("listing the readers matched by the writer of ") +
+                        topic_name(writer.kind()));
+    if (static_cast<size_t>(n) <= handles.size()) {
+      handles.resize(static_cast<size_t>(n));
+      break;
+    }
+    handles.resize(static_cast<size_t>(n));  // more matched than room: again with room for all
+  }
+  std::vector<ParticipantGuid> out;
+  out.reserve(handles.size());
+  for (const dds_instance_handle_t h : handles) {
+    dds_builtintopic_endpoint_t* e = dds_get_matched_subscription_data(writer.handle(), h);
+    if (e == nullptr) continue;  // unmatched meanwhile
+    out.push_back(guid_of(*e));
+    dds_builtintopic_free_endpoint(e);
+  }
+  return out;
 }
 
 }  // namespace cimarl::dds

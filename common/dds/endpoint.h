@@ -5,8 +5,10 @@
 // Reading: take() hands out loaned samples; they are valid only inside the callback.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -37,6 +39,7 @@ class WriterBase {
 
   uint64_t timeouts() const { return timeouts_; }  // timed-out attempts so far
   uint32_t matched_readers() const;
+  uint32_t total_matched_readers() const;  // ever matched (grows when a reader appears)
   // Waits (on a waitset, no spinning) until at least `count` readers match; false on timeout.
   bool wait_for_readers(uint32_t count, std::chrono::nanoseconds timeout) const;
   // Waits until every matched reader acknowledged everything written; false on timeout.
@@ -105,8 +108,8 @@ class Reader : public ReaderBase {
 
   // Takes what is available (at most max_samples_per_take) and calls on_sample(const T&) for
   // each sample with data (or on_sample(const T&, const dds_sample_info_t&), with its source
-  // timestamp); returns the number of such samples. The reference is a loan: copy what you
-  // keep. Does not wait.
+  // timestamp and publication_handle: the writer that sent it); returns the number of such
+  // samples. The reference is a loan: copy what you keep. Does not wait.
   template <class OnSample>
   size_t take(OnSample&& on_sample) {
     const int32_t n = take_loaned();
@@ -136,5 +139,15 @@ class Reader : public ReaderBase {
     return take(on_sample);
   }
 };
+
+// Who a matched endpoint belongs to: the GUID of its participant (DDS discovery data, which a
+// peer cannot set for another participant's endpoints).
+using ParticipantGuid = std::array<uint8_t, 16>;
+// The participant of the writer `publication` (a sample's info.publication_handle) matched by
+// `reader`; nullopt if it is not (or no longer) matched.
+std::optional<ParticipantGuid> writer_participant(const ReaderBase& reader,
+                                                  dds_instance_handle_t publication);
+// The participants of the readers `writer` is matched with now.
+std::vector<ParticipantGuid> reader_participants(const WriterBase& writer);
 
 }  // namespace cimarl::dds

@@ -34,6 +34,13 @@ void EndpointOptions::validate() const {
     throw DdsError("max_samples_per_take must be in 1..4096, got " +
                    std::to_string(max_samples_per_take));
   }
+  if (reader_max_samples < 1) {
+    throw DdsError("reader_max_samples must be >= 1, got " + std::to_string(reader_max_samples));
+  }
+  if (reader_max_instances < 1 || reader_max_instances > (1 << 20)) {
+    throw DdsError("reader_max_instances must be in 1..1048576, got " +
+                   std::to_string(reader_max_instances));
+  }
 }
 
 QosPtr make_qos(TopicKind kind, const EndpointOptions& options) {
@@ -55,6 +62,25 @@ QosPtr make_qos(TopicKind kind, const EndpointOptions& options) {
     case TopicKind::kStatus:
       dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, options.status_depth);
       dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+      break;
+  }
+  return qos;
+}
+
+QosPtr make_reader_qos(TopicKind kind, const EndpointOptions& options) {
+  QosPtr qos = make_qos(kind, options);
+  switch (kind) {
+    case TopicKind::kTransitions:
+    case TopicKind::kSampleRequests:
+    case TopicKind::kSampleBatches:  // keyless: one instance
+      dds_qset_resource_limits(qos.get(), options.reader_max_samples, DDS_LENGTH_UNLIMITED,
+                               options.reader_max_samples);
+      break;
+    case TopicKind::kStatus:
+      dds_qset_resource_limits(qos.get(), options.reader_max_instances * options.status_depth,
+                               options.reader_max_instances, options.status_depth);
+      break;
+    case TopicKind::kPolicyWeights:  // keyless KEEP_LAST 1: one sample
       break;
   }
   return qos;

@@ -8,6 +8,9 @@
 // | cimarl/policy_weights  | PolicyWeights   | reliable, KEEP_LAST 1, TRANSIENT_LOCAL           |
 // | cimarl/status          | Status          | reliable, KEEP_LAST status_depth per (role, id)  |
 // KEEP_ALL writers block up to max_blocking_time when readers lag, then report a timeout.
+// Readers have resource limits (EndpointOptions): a KEEP_ALL reader holds at most
+// reader_max_samples untaken samples (beyond, reliable writers wait: back pressure), a status
+// reader at most reader_max_instances (role, id) instances.
 // Names carry nothing machine-specific; runs sharing a domain are told apart by run_id.
 #pragma once
 
@@ -30,6 +33,10 @@ struct EndpointOptions {
   std::chrono::milliseconds max_blocking_time{1000};  // KEEP_ALL and reliable writers
   int32_t status_depth = 4;                           // KEEP_LAST depth of the status topic
   uint32_t max_samples_per_take = 64;                 // loan array size of a reader
+  // Reader resource limits: untaken samples of a KEEP_ALL topic, and instances of the status
+  // topic (each holding status_depth samples). Peers cannot make a reader hold more.
+  int32_t reader_max_samples = 4096;
+  int32_t reader_max_instances = 1024;
 
   void validate() const;  // throws DdsError naming the field and value
 };
@@ -41,6 +48,8 @@ using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
 
 // The QoS of `kind` (identical for topic, writer and reader so that they always match).
 QosPtr make_qos(TopicKind kind, const EndpointOptions& options);
+// make_qos and the reader's resource limits (not matched against writers: RxO does not apply).
+QosPtr make_reader_qos(TopicKind kind, const EndpointOptions& options);
 
 // C type -> topic. Specialised for each message type of idl/cimarl.idl.
 template <class T>

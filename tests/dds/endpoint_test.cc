@@ -1,11 +1,18 @@
 // Writers and readers in one process: exact content, KEEP_ALL completeness and order,
-// TRANSIENT_LOCAL late joiners, isolation of domains.
+// TRANSIENT_LOCAL late joiners, isolation of domains, reader resource limits, the participant
+// behind a matched endpoint.
 #include "common/dds/endpoint.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstring>
+#include <optional>
+#include <set>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "common/dds/messages.h"
 #include "common/dds/participant.h"
@@ -203,6 +210,115 @@ TEST(DdsEndpoint, WaitTimesOutWithoutData) {
   const auto start = std::chrono::steady_clock::now();
   EXPECT_FALSE(reader.wait(100ms));
   EXPECT_GE(std::chrono::steady_clock::now() - start, 90ms);
+}
+
+// A KEEP_ALL reader holds at most reader_max_samples untaken samples: a reliable writer then
+// waits (times out after max_blocking_time, the sample not sent) and, retried, loses nothing.
+TEST(DdsEndpoint, FullKeepAllReaderMakesTheWriterWaitAndLosesNothing) {
+  const std::string run_id = testing::test_run_id();
+  Participant participant(testing::loopback_options(test_domain(27)));
+  EndpointOptions options;  // one topic QoS in a participant: the same options for both
+  options.reader_max_samples = 4;
+  options.max_blocking_time = 20ms;
+  Reader<cimarl_msg_SampleRequest> reader(participant, options);
+  Writer<cimarl_msg_SampleRequest> writer(participant, options);
+  ASSERT_TRUE(writer.wait_for_readers(1, 5s));
+  cimarl_msg_SampleRequest request{const_cast<char*>(run_id.c_str()), 1, 0, 0, 256, 4};
+  for (uint64_t id = 1; id <= 4; ++id) {
+    request.request_id = id;
+    ASSERT_EQ(writer.write(request), WriteResult::kWritten) << id;
+  }
+  request.request_id = 5;
+  EXPECT_EQ(writer.write(request), WriteResult::kTimedOut);  // the reader is full
+  EXPECT_EQ(writer.timeouts(), 1u);
+  std::vector<uint64_t> got;
+  auto take = [&] {
+    reader.take([&](const cimarl_msg_SampleRequest& r) { got.push_back(r.request_id); });
+  };
+  take();
+  EXPECT_EQ(got.size(), 4u);
+  for (uint64_t id = 5; id <= 12;) {  // retried until the reader makes room: nothing lost
+    request.request_id = id;
+    if (writer.write(request) == WriteResult::kWritten) {
+      ++id;
+    } else {
+      take();
+    }
+  }
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (got.size() < 12 && std::chrono::steady_clock::now() < deadline) {
+    reader.wait(100ms);
+    take();
+  }
+  std::vector<uint64_t> expected(12);
+  for (uint64_t i = 0; i < 12; ++i) expected[i] = i + 1;
+  EXPECT_EQ(got, expected);
+}
+
+// A status reader holds at most reader_max_instances (role, id) instances: samples of further
+// instances are refused (the writer times out), those of the instances it has still arrive.
+TEST(DdsEndpoint, StatusReaderHoldsAtMostItsInstances) {
+  const std::string run_id = testing::test_run_id();
+  Participant participant(testing::loopback_options(test_domain(28)));
+  EndpointOptions options;
+  options.reader_max_instances = 3;
+  options.max_blocking_time = 20ms;
+  Reader<cimarl_msg_Status> reader(participant, options);
+  Writer<cimarl_msg_Status> writer(participant, options);
+  ASSERT_TRUE(writer.wait_for_readers(1, 5s));
+  std::string role = "worker", experiment = "x";
+  cimarl_msg_Status status{};
+  status.run_id = const_cast<char*>(run_id.c_str());
+  status.experiment = const_cast<char*>(experiment.c_str());
+  status.role = const_cast<char*>(role.c_str());
+  int written = 0;
+  for (uint64_t id = 0; id < 10; ++id) {
+    status.instance_id = id;
+    if (writer.write(status) == WriteResult::kWritten) ++written;
+  }
+  EXPECT_EQ(written, 3);
+  status.instance_id = 1;  // an instance the reader has
+  status.env_steps = 42;
+  EXPECT_EQ(writer.write(status), WriteResult::kWritten);
+  std::set<uint64_t> instances;
+  uint64_t steps_of_1 = 0;
+  reader.take([&](const cimarl_msg_Status& s) {
+    instances.insert(s.instance_id);
+    if (s.instance_id == 1) steps_of_1 = std::max(steps_of_1, s.env_steps);
+  });
+  EXPECT_EQ(instances, (std::set<uint64_t>{0, 1, 2}));
+  EXPECT_EQ(steps_of_1, 42u);
+}
+
+// Discovery data names the participant of a matched writer (from a sample's publication
+// handle) and of each matched reader.
+TEST(DdsEndpoint, MatchedEndpointsNameTheirParticipant) {
+  const std::string run_id = testing::test_run_id();
+  Participant a(testing::loopback_options(test_domain(29)));
+  Participant b(testing::loopback_options(test_domain(29)));
+  auto guid_of = [](const Participant& p) {
+    dds_guid_t g;
+    EXPECT_EQ(dds_get_guid(p.handle(), &g), DDS_RETCODE_OK);
+    ParticipantGuid out;
+    std::memcpy(out.data(), g.v, out.size());
+    return out;
+  };
+  Writer<cimarl_msg_SampleRequest> writer(a);
+  Reader<cimarl_msg_SampleRequest> reader(b);
+  ASSERT_TRUE(writer.wait_for_readers(1, 5s));
+  EXPECT_EQ(reader_participants(writer), std::vector<ParticipantGuid>{guid_of(b)});
+  EXPECT_EQ(writer.total_matched_readers(), 1u);
+  cimarl_msg_SampleRequest request{const_cast<char*>(run_id.c_str()), 1, 1, 0, 256, 4};
+  ASSERT_EQ(writer.write(request), WriteResult::kWritten);
+  ASSERT_TRUE(reader.wait(5s));
+  std::optional<ParticipantGuid> sender;
+  reader.take([&](const cimarl_msg_SampleRequest&, const dds_sample_info_t& info) {
+    sender = writer_participant(reader, info.publication_handle);
+  });
+  ASSERT_TRUE(sender.has_value());
+  EXPECT_EQ(*sender, guid_of(a));
+  EXPECT_NE(*sender, guid_of(b));
+  EXPECT_FALSE(writer_participant(reader, 12345).has_value());  // no such writer
 }
 
 }  // namespace
