@@ -224,7 +224,7 @@ void RolloutService::write_scalars() {
       row.push_back({"train/" + ctx_.metric_names[k], status_metrics_[k]});
     }
   }
-  const double drops = static_cast<double>(drops_.malformed() + drops_.foreign());
+  const double drops = static_cast<double>(drops_.total());
   row.insert(row.end(),
              {{"system/env_steps_per_s", (env_steps_ - last_scalars_steps_) / dt},
               {"system/episodes", static_cast<double>(episodes_)},

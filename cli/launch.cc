@@ -317,12 +317,14 @@ nlohmann::json Launcher::combined() const {
   const cimarl_msg_Status* replay = nullptr;
   const cimarl_msg_Status* learner = nullptr;
   double replay_t = -1, learner_t = -1;
-  uint64_t drop[6] = {drops_.count_of(dds::DropReason::kForeignRun),
+  uint64_t drop[8] = {drops_.count_of(dds::DropReason::kForeignRun),
                       drops_.count_of(dds::DropReason::kFingerprintMismatch),
                       drops_.count_of(dds::DropReason::kBadSize),
                       drops_.count_of(dds::DropReason::kNonFinite),
                       drops_.count_of(dds::DropReason::kBadChecksum),
-                      drops_.count_of(dds::DropReason::kOutOfRange)};
+                      drops_.count_of(dds::DropReason::kOutOfRange),
+                      drops_.count_of(dds::DropReason::kOverLimit),
+                      drops_.count_of(dds::DropReason::kNotReplay)};
   std::map<uint64_t, std::pair<double, const StatusCopy*>> latest_worker;
   for (const auto& [key, s] : statuses_) {
     const cimarl_msg_Status& m = s.msg;
@@ -332,6 +334,8 @@ nlohmann::json Launcher::combined() const {
     drop[3] += m.dropped_non_finite;
     drop[4] += m.dropped_bad_checksum;
     drop[5] += m.dropped_out_of_range;
+    drop[6] += m.dropped_over_limit;
+    drop[7] += m.dropped_not_replay;
     if (key.role == "worker") {
       env_steps += m.env_steps;
       episodes += m.episodes;
@@ -390,7 +394,8 @@ nlohmann::json Launcher::combined() const {
   j["learner_restarts"] = learner_restarts;
   j["dropped"] = {{"foreign_run", drop[0]},  {"fingerprint_mismatch", drop[1]},
                   {"bad_size", drop[2]},     {"non_finite", drop[3]},
-                  {"bad_checksum", drop[4]}, {"out_of_range", drop[5]}};
+                  {"bad_checksum", drop[4]}, {"out_of_range", drop[5]},
+                  {"over_limit", drop[6]},   {"not_replay", drop[7]}};
   j["pids"] = pids;
   return j;
 }

@@ -158,10 +158,16 @@ void LearnerService::ensure_requests() {
 }
 
 void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
-  const dds::DropReason reason = dds::validate(
-      msg, ctx_.identity, ctx_.shape, static_cast<uint32_t>(ctx_.cfg.train().batch_size()));
+  dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.shape,
+                                         static_cast<uint32_t>(ctx_.cfg.train().batch_size()));
+  // Replay answers a request (at most one round) with batches 0 .. n_batches - 1.
+  if (reason == dds::DropReason::kNone &&
+      msg.batch_index >= static_cast<uint32_t>(ctx_.batches_per_round)) {
+    reason = dds::DropReason::kOutOfRange;
+  }
   if (reason != dds::DropReason::kNone) {
-    drops_.count(reason, "topic cimarl/sample_batches, request " + std::to_string(msg.request_id));
+    drops_.count(reason, "topic cimarl/sample_batches, request " + std::to_string(msg.request_id) +
+                             " batch " + std::to_string(msg.batch_index));
     return;
   }
   if (msg.learner_id != options_.learner_id || ready_count_ == slots_.size()) {
@@ -366,7 +372,7 @@ void LearnerService::write_system_scalars(const LearnerCounters& c) {
   if (tensorboard_ == nullptr) return;
   const double now = monotonic_seconds();
   const double dt = std::max(1e-9, now - (last_scalars_s_ > 0 ? last_scalars_s_ : start_s_));
-  const double drops = static_cast<double>(drops_.malformed() + drops_.foreign());
+  const double drops = static_cast<double>(drops_.total());
   std::vector<Scalar> row = {
       {"system/env_steps_per_s", (c.env_steps - last_scalars_steps_) / dt},
       {"system/updates_per_s", (c.updates - last_scalars_updates_) / dt},

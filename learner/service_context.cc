@@ -72,6 +72,8 @@ void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status) {
   status.dropped_non_finite = drops.count_of(DropReason::kNonFinite);
   status.dropped_bad_checksum = drops.count_of(DropReason::kBadChecksum);
   status.dropped_out_of_range = drops.count_of(DropReason::kOutOfRange);
+  status.dropped_over_limit = drops.count_of(DropReason::kOverLimit);
+  status.dropped_not_replay = drops.count_of(DropReason::kNotReplay);
 }
 
 StatusPublisher::StatusPublisher(const ServiceContext& ctx, const dds::Participant& participant,

@@ -1,11 +1,15 @@
 #include "common/dds/validation.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <iterator>
 #include <sstream>
 
 #include "common/dds/messages.h"
 #include "common/log.h"
+#include "common/random_streams.h"
 
 namespace cimarl::dds {
 
@@ -25,12 +29,20 @@ const char* drop_reason_name(DropReason reason) {
       return "bad_checksum";
     case DropReason::kOutOfRange:
       return "out_of_range";
+    case DropReason::kOverLimit:
+      return "over_limit";
+    case DropReason::kNotReplay:
+      return "not_replay";
   }
   return "unknown";
 }
 
 bool is_foreign(DropReason reason) {
   return reason == DropReason::kForeignRun || reason == DropReason::kFingerprintMismatch;
+}
+
+bool is_refusal(DropReason reason) {
+  return reason == DropReason::kOverLimit || reason == DropReason::kNotReplay;
 }
 
 std::string describe_experiment(const ExperimentDescription& e) {
@@ -93,6 +105,10 @@ DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& se
     return r;
   }
   const cimarl_msg_TransitionBlock& b = msg.transitions;
+  if (b.count == 0 || msg.worker_id > streams::kMaxWorkerId || msg.sequence_number >= kMaxCount ||
+      msg.policy_version >= kMaxCount) {
+    return DropReason::kOutOfRange;
+  }
   for (uint32_t i = 0; i < b.actions._length; ++i) {
     const float a = b.actions._buffer[i];
     if (a < -kActionRangeSlack || a > 1.0f + kActionRangeSlack) return DropReason::kOutOfRange;
@@ -144,6 +160,7 @@ DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self
   if (params_checksum(msg.params._buffer, msg.params._length) != msg.checksum) {
     return DropReason::kBadChecksum;
   }
+  if (msg.version >= kMaxCount) return DropReason::kOutOfRange;
   return DropReason::kNone;
 }
 
@@ -168,6 +185,44 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint3
   if (msg.episode_metrics._length != 0 && msg.episode_metrics._length != n_metrics) {
     return DropReason::kBadSize;
   }
+  if (!std::isfinite(msg.wait_fraction)) return DropReason::kNonFinite;
+  if (std::none_of(std::begin(kStatusRoles), std::end(kStatusRoles),
+                   [&](const char* role) { return std::strcmp(role, msg.role) == 0; })) {
+    return DropReason::kOutOfRange;
+  }
+  if (std::strcmp(msg.role, "worker") == 0 && msg.instance_id > streams::kMaxWorkerId) {
+    return DropReason::kOutOfRange;
+  }
+  const uint64_t counts[] = {msg.env_steps,
+                             msg.episodes,
+                             msg.transitions_published,
+                             msg.transitions_stored,
+                             msg.transition_gaps,
+                             msg.samples_served,
+                             msg.updates,
+                             msg.policy_version,
+                             msg.policy_lag,
+                             msg.queue_depth,
+                             msg.write_timeouts,
+                             msg.dropped_malformed,
+                             msg.dropped_foreign,
+                             msg.dropped_foreign_run,
+                             msg.dropped_fingerprint_mismatch,
+                             msg.dropped_bad_size,
+                             msg.dropped_non_finite,
+                             msg.dropped_bad_checksum,
+                             msg.replay_size,
+                             msg.insert_budget,
+                             msg.policy_lag_p50,
+                             msg.policy_lag_p90,
+                             msg.policy_lag_max,
+                             msg.dropped_out_of_range,
+                             msg.dropped_over_limit,
+                             msg.dropped_not_replay};
+  for (const uint64_t c : counts) {
+    if (c >= kMaxCount) return DropReason::kOutOfRange;
+  }
+  if (msg.wait_fraction < 0 || msg.wait_fraction > 1) return DropReason::kOutOfRange;
   return DropReason::kNone;
 }
 
@@ -188,8 +243,15 @@ uint64_t DropCounter::malformed() const {
          count_of(DropReason::kBadChecksum) + count_of(DropReason::kOutOfRange);
 }
 
+uint64_t DropCounter::refused() const {
+  return count_of(DropReason::kOverLimit) + count_of(DropReason::kNotReplay);
+}
+
+uint64_t DropCounter::total() const { return foreign() + malformed() + refused(); }
+
 uint64_t SequenceTracker::observe(uint32_t worker_id, uint64_t sequence_number,
                                   uint64_t transitions, uint64_t policy_version) {
+  if (!admits(worker_id)) return 0;
   auto [it, first_time] = workers_.try_emplace(worker_id);
   WorkerSequence& w = it->second;
   ++w.batches;

@@ -24,8 +24,10 @@ enum class DropReason {
   kBadChecksum,          // PolicyWeights.checksum is not crc32c of the params
   kOutOfRange,           // a value no honest sender makes: an action outside [0, 1], a
                          // terminal flag other than 0 or 1, a request larger than the limits
+  kOverLimit,            // would grow a bounded table or queue past its limit (config limits.*)
+  kNotReplay,            // an insert budget from a Status that is not the replay's (worker)
 };
-constexpr size_t kDropReasonCount = 7;
+constexpr size_t kDropReasonCount = 9;
 
 // Limits of one SampleRequest (the learner asks for prefetch_batches rounds of one batch per
 // agent, batch_size transitions each; these are far above any config and bound the work one
@@ -35,10 +37,15 @@ constexpr uint32_t kMaxRequestBatches = 1024;
 // Actions are probability vectors (Gumbel-softmax samples or one-hot), so each entry lies in
 // [0, 1]; this much rounding is allowed either side.
 constexpr float kActionRangeSlack = 1e-3f;
+// Counts, sequence numbers and versions a message carries stay below this (2^48: 3 days of
+// 10^9 per second), so that sums over many senders fit in 64 bits and doubles hold them exactly.
+constexpr uint64_t kMaxCount = uint64_t{1} << 48;
 
 const char* drop_reason_name(DropReason reason);  // "foreign_run", "bad_size", ...
-// foreign_run and fingerprint_mismatch count as "foreign", the rest as "malformed".
+// foreign_run and fingerprint_mismatch count as "foreign"; over_limit and not_replay as
+// "refused" (well-formed, but not taken); the rest as "malformed".
 bool is_foreign(DropReason reason);
+bool is_refusal(DropReason reason);
 
 // Who we are: messages of other runs or experiments are dropped.
 struct RunIdentity {
@@ -65,7 +72,9 @@ DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIde
 // Shape equal to `expected`, lengths = products of the declared sizes, floats finite.
 DropReason validate_block(const cimarl_msg_TransitionBlock& block, const TransitionShape& expected);
 
-// validate_block, and the values in range: actions in [0, 1], terminal flags 0 or 1.
+// validate_block, and the values in range: at least one transition, actions in [0, 1],
+// terminal flags 0 or 1, a worker id within streams::kMaxWorkerId (65,535), sequence number
+// and policy version below kMaxCount.
 DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
                     const TransitionShape& expected);
 // Positive sizes, within kMaxRequestBatchSize and kMaxRequestBatches.
@@ -75,13 +84,18 @@ DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
 // And exactly `batch_size` transitions (what the learner asked for).
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
                     const TransitionShape& expected, uint32_t batch_size);
-// expected_num_params = 0 accepts any size.
+// expected_num_params = 0 accepts any size; version below kMaxCount.
 DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
                     uint32_t expected_num_params);
-// Role and experiment present; any number of episode metrics (finite).
+// Role and experiment present; any role, any number of episode metrics (finite).
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self);
-// And episode_metrics empty or one value per name of the scenario's `n_metrics`.
+// A Status of one of this run's roles: also episode_metrics empty or one value per name of
+// the scenario's `n_metrics`, role one of kStatusRoles (a worker's instance id a worker id,
+// at most streams::kMaxWorkerId), every count below kMaxCount, wait_fraction finite and in
+// [0, 1].
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint32_t n_metrics);
+// The roles that publish a Status in a run.
+constexpr const char* kStatusRoles[] = {"worker", "replay", "learner", "launcher"};
 
 // Drop counters of one role; logs a warning the first time each reason occurs.
 class DropCounter {
@@ -92,6 +106,8 @@ class DropCounter {
   uint64_t count_of(DropReason reason) const { return counts_[static_cast<size_t>(reason)]; }
   uint64_t foreign() const;    // for Status.dropped_foreign
   uint64_t malformed() const;  // for Status.dropped_malformed
+  uint64_t refused() const;    // over_limit + not_replay
+  uint64_t total() const;      // every reason
 
  private:
   std::string owner_;
@@ -100,21 +116,34 @@ class DropCounter {
 
 // Per-worker sequence numbers of TransitionBatch: counts gaps (lost batches), repeats and
 // restarts (a worker that comes back begins again at 0), in total and per worker, with what
-// each worker's batches carried (replay reports them: replay_workers.json).
+// each worker's batches carried (replay reports them: replay_workers.json). Tracks at most
+// `max_workers` worker ids: a new id beyond them is not admitted (the caller drops its batch,
+// counted as over_limit), so the known workers' counts stay exact whatever a peer sends.
 using cimarl::WorkerSequence;  // common/worker_sequence.h
 
 class SequenceTracker {
  public:
+  static constexpr size_t kDefaultMaxWorkers = 1024;
+  explicit SequenceTracker(size_t max_workers = kDefaultMaxWorkers) : max_workers_(max_workers) {}
+
+  // True if `worker_id` is tracked already or there is room for it.
+  bool admits(uint32_t worker_id) const {
+    return workers_.size() < max_workers_ || workers_.count(worker_id) > 0;
+  }
   // Returns the number of batches missing before this one (0 when in order). `transitions`
-  // and `policy_version` are what the batch carries (counted per worker).
+  // and `policy_version` are what the batch carries (counted per worker). A worker that is
+  // not admitted is ignored (returns 0, changes nothing).
   uint64_t observe(uint32_t worker_id, uint64_t sequence_number, uint64_t transitions = 0,
                    uint64_t policy_version = 0);
+  size_t size() const { return workers_.size(); }  // workers tracked
+  size_t max_workers() const { return max_workers_; }
   uint64_t gaps() const { return gaps_; }
   uint64_t repeats() const { return repeats_; }    // sequence at or below one already seen
   uint64_t restarts() const { return restarts_; }  // sequence 0 from a known worker
 
   // Per worker, and restoring them with the counters (replay snapshots, so that a restarted
-  // replay counts only what was really lost).
+  // replay counts only what was really lost). A restored table larger than max_workers is
+  // kept whole (it was within the limit of the process that saved it), and admits no new id.
   const std::unordered_map<uint32_t, WorkerSequence>& workers() const { return workers_; }
   void restore(std::unordered_map<uint32_t, WorkerSequence> workers, uint64_t gaps,
                uint64_t repeats, uint64_t restarts) {
@@ -125,6 +154,7 @@ class SequenceTracker {
   }
 
  private:
+  size_t max_workers_;
   std::unordered_map<uint32_t, WorkerSequence> workers_;
   uint64_t gaps_ = 0, repeats_ = 0, restarts_ = 0;
 };

@@ -4,7 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <string>
+#include <unordered_map>
+#include <vector>
 
 #include "common/dds/messages.h"
 
@@ -127,6 +131,94 @@ TEST(DdsValidation, TransitionValuesOutOfRangeDropped) {
   EXPECT_STREQ(drop_reason_name(DropReason::kOutOfRange), "out_of_range");
 }
 
+TEST(DdsValidation, TransitionCountsAndNumbersInRange) {
+  {
+    BatchFixture f;
+    f.arrays.resize(kShape, 0);
+    f.msg.transitions = borrow_block(f.arrays);
+    EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange);  // no transitions
+  }
+  BatchFixture f;
+  f.msg.sequence_number = kMaxCount - 1;
+  f.msg.policy_version = kMaxCount - 1;
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNone);
+  f.msg.sequence_number = kMaxCount;
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange);
+  f.msg.sequence_number = 0;
+  f.msg.policy_version = ~uint64_t{0};
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange);
+  f.msg.policy_version = 0;
+  f.msg.worker_id = 65535;
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNone);
+  f.msg.worker_id = 65536;  // beyond the worker ids of common/random_streams.h
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange);
+}
+
+TEST(DdsValidation, PolicyWeightsVersionInRange) {
+  const std::string run_id = "run-a";
+  std::vector<float> params(10, 0.25f);
+  EXPECT_EQ(
+      validate(borrow_policy_weights(run_id, 77, kMaxCount - 1, params.data(), 10), kSelf, 10),
+      DropReason::kNone);
+  EXPECT_EQ(validate(borrow_policy_weights(run_id, 77, kMaxCount, params.data(), 10), kSelf, 10),
+            DropReason::kOutOfRange);
+}
+
+// A Status of the run's roles: known role, counts below kMaxCount, wait fraction in [0, 1].
+TEST(DdsValidation, StatusFieldsInRange) {
+  std::string run_id = "run-a", role = "worker", experiment = "scenario=x";
+  cimarl_msg_Status st{};
+  st.run_id = const_cast<char*>(run_id.c_str());
+  st.fingerprint = 77;
+  st.role = const_cast<char*>(role.c_str());
+  st.experiment = experiment.data();
+  st.instance_id = 65535;
+  st.episodes = kMaxCount - 1;
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kNone);
+  for (const char* known : kStatusRoles) {
+    role = known;
+    st.role = const_cast<char*>(role.c_str());
+    EXPECT_EQ(validate(st, kSelf, 2), DropReason::kNone) << known;
+  }
+  role = "observer";  // a role that publishes no status in a run
+  st.role = const_cast<char*>(role.c_str());
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
+  EXPECT_EQ(validate(st, kSelf), DropReason::kNone);  // any role for other readers (dds_bench)
+  role = "worker";
+  st.role = const_cast<char*>(role.c_str());
+  st.instance_id = 65536;  // worker ids are at most 65,535 (common/random_streams.h)
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
+  st.instance_id = 3;
+  st.episodes = kMaxCount;
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
+  st.episodes = 0;
+  st.dropped_not_replay = ~uint64_t{0};
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
+  st.dropped_not_replay = 0;
+  st.wait_fraction = 1.5;
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
+  st.wait_fraction = std::nan("");
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kNonFinite);
+  st.wait_fraction = 0.25;
+  EXPECT_EQ(validate(st, kSelf, 2), DropReason::kNone);
+}
+
+TEST(DdsValidation, RefusalsAreCountedApart) {
+  DropCounter drops("test");
+  drops.count(DropReason::kOverLimit, "queue full");
+  drops.count(DropReason::kOverLimit, "queue full");
+  drops.count(DropReason::kNotReplay, "budget from a worker");
+  drops.count(DropReason::kBadSize, "short");
+  EXPECT_EQ(drops.refused(), 3u);
+  EXPECT_EQ(drops.malformed(), 1u);
+  EXPECT_EQ(drops.foreign(), 0u);
+  EXPECT_EQ(drops.total(), 4u);
+  EXPECT_STREQ(drop_reason_name(DropReason::kOverLimit), "over_limit");
+  EXPECT_STREQ(drop_reason_name(DropReason::kNotReplay), "not_replay");
+  EXPECT_TRUE(is_refusal(DropReason::kNotReplay));
+  EXPECT_FALSE(is_refusal(DropReason::kOutOfRange));
+}
+
 TEST(DdsValidation, DropCounterCountsByReason) {
   DropCounter drops("replay");
   drops.count(DropReason::kForeignRun, "cimarl/transitions from worker 3");
@@ -245,6 +337,30 @@ TEST(DdsValidation, SequenceTrackerCountsEachWorkerApart) {
   EXPECT_EQ(tracker.gaps(), 1u);
   EXPECT_EQ(tracker.repeats(), 1u);
   EXPECT_EQ(tracker.restarts(), 1u);
+}
+
+// Beyond max_workers, new worker ids are not admitted; the known ones go on exactly.
+TEST(DdsValidation, SequenceTrackerAdmitsAtMostItsLimit) {
+  SequenceTracker tracker(3);
+  for (uint32_t w = 0; w < 3; ++w) {
+    ASSERT_TRUE(tracker.admits(w));
+    tracker.observe(w, 0);
+  }
+  for (uint32_t w = 3; w < 1000; ++w) {
+    EXPECT_FALSE(tracker.admits(w));
+    EXPECT_EQ(tracker.observe(w, 1000), 0u);  // ignored: no gap counted
+  }
+  EXPECT_EQ(tracker.size(), 3u);
+  EXPECT_TRUE(tracker.admits(1));
+  EXPECT_EQ(tracker.observe(1, 3), 2u);
+  EXPECT_EQ(tracker.gaps(), 2u);
+  // A restored table larger than the limit is kept whole and admits no new id.
+  std::unordered_map<uint32_t, WorkerSequence> restored;
+  for (uint32_t w = 0; w < 5; ++w) restored[w].next_expected = 10;
+  tracker.restore(restored, 0, 0, 0);
+  EXPECT_EQ(tracker.size(), 5u);
+  EXPECT_TRUE(tracker.admits(4));
+  EXPECT_FALSE(tracker.admits(5));
 }
 
 }  // namespace

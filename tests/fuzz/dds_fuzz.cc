@@ -164,6 +164,8 @@ void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_Status>& out) {
   }
   m.wait_fraction = in.f64();
   m.dropped_out_of_range = in.u64();
+  m.dropped_over_limit = in.u64();
+  m.dropped_not_replay = in.u64();
 }
 
 std::string encode_fields(const cimarl_msg_TransitionBatch& m, uint8_t flags) {
@@ -220,7 +222,8 @@ std::string encode_fields(const cimarl_msg_Status& m, uint8_t flags) {
                      m.policy_lag_p50, m.policy_lag_p90, m.policy_lag_max}) {
     w.u64(c);
   }
-  w.f64(m.wait_fraction).u64(m.dropped_out_of_range);
+  w.f64(m.wait_fraction).u64(m.dropped_out_of_range).u64(m.dropped_over_limit);
+  w.u64(m.dropped_not_replay);
   return w.bytes();
 }
 
