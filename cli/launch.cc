@@ -299,7 +299,21 @@ void Launcher::take_statuses() {
       drops_.count(reason, std::string("topic cimarl/status, role ") + (m.role ? m.role : "?"));
       return;
     }
-    StatusCopy& copy = statuses_[{m.role, m.instance_id, m.process_id}];
+    const StatusKey key{m.role, m.instance_id, m.process_id};
+    auto it = statuses_.find(key);
+    if (it == statuses_.end()) {
+      const size_t limit = static_cast<size_t>(cfg_.limits().max_status_sources());
+      if (statuses_.size() >= limit) {  // refused, not evicted: sums over processes stay exact
+        drops_.count(dds::DropReason::kOverLimit,
+                     "topic cimarl/status, role " + key.role + " instance " +
+                         std::to_string(key.instance_id) + " pid " + std::to_string(key.pid) +
+                         ": " + std::to_string(statuses_.size()) +
+                         " status sources known already (limits.max_status_sources)");
+        return;
+      }
+      it = statuses_.emplace(key, StatusCopy{}).first;
+    }
+    StatusCopy& copy = it->second;
     copy.msg = m;
     copy.msg.run_id = copy.msg.experiment = copy.msg.role = nullptr;
     copy.episode_metrics.assign(m.episode_metrics._buffer,
@@ -471,7 +485,8 @@ int Launcher::run() {
   po.security_dir = args_.secure;
   po.security_role = "launcher";
   participant_ = std::make_unique<dds::Participant>(po);
-  status_reader_ = std::make_unique<dds::Reader<cimarl_msg_Status>>(*participant_);
+  status_reader_ = std::make_unique<dds::Reader<cimarl_msg_Status>>(
+      *participant_, reader_options(cfg_, dds::TopicKind::kStatus));
   spdlog::info("launch: run {} in {} on domain {} ({}), {} workers, until {} episodes",
                ctx_->identity.run_id, run_dir_, po.domain_id,
                participant_->domain().config().source, args_.workers, cfg_.train().episodes());

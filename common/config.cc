@@ -126,6 +126,10 @@ void apply_overrides(config::ExperimentConfig& cfg, const std::vector<std::strin
 
 namespace {
 
+// Upper end of every limits.* field: beyond it a bound no longer bounds memory usefully (and
+// samples x instances stays within Cyclone's 32-bit resource limits).
+constexpr int32_t kMaxLimit = 1 << 20;
+
 template <typename T>
 void require(bool ok, const std::string& origin, const std::string& field, T value,
              const std::string& rule) {
@@ -209,6 +213,26 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
           "must be in [0, 232] (higher ids fall outside the UDP port range)");
   require(d.transitions_per_message() > 0, origin, "dds.transitions_per_message",
           d.transitions_per_message(), "must be > 0");
+  const auto& l = cfg.limits();
+  const std::pair<const char*, int32_t> limits[] = {
+      {"limits.max_pending_requests", l.max_pending_requests()},
+      {"limits.max_pending_requests_per_learner", l.max_pending_requests_per_learner()},
+      {"limits.max_tracked_workers", l.max_tracked_workers()},
+      {"limits.max_worker_reports", l.max_worker_reports()},
+      {"limits.max_status_sources", l.max_status_sources()},
+      {"limits.transitions_reader_samples", l.transitions_reader_samples()},
+      {"limits.requests_reader_samples", l.requests_reader_samples()},
+      {"limits.batches_reader_samples", l.batches_reader_samples()},
+      {"limits.status_reader_instances", l.status_reader_instances()},
+  };
+  for (const auto& [field, value] : limits) {
+    require(value >= 1 && value <= kMaxLimit, origin, field, value,
+            "must be in [1, " + std::to_string(kMaxLimit) + "]");
+  }
+  require(
+      l.max_pending_requests_per_learner() <= l.max_pending_requests(), origin,
+      "limits.max_pending_requests_per_learner", l.max_pending_requests_per_learner(),
+      "must be <= limits.max_pending_requests (" + std::to_string(l.max_pending_requests()) + ")");
   const std::string& a = cfg.algorithm();
   require(a == "ddpg" || a == "maddpg" || a == "cimaddpg" || a == "maac" || a == "cimaac", origin,
           "algorithm", "'" + a + "'",

@@ -35,9 +35,9 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
       options_(std::move(options)),
       algorithm_(make_algorithm(ctx.cfg, ctx.layout)),
       requests_writer_(participant),
-      batches_reader_(participant),
+      batches_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kSampleBatches)),
       weights_writer_(participant),
-      status_reader_(participant),
+      status_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kStatus)),
       status_(ctx, participant, "learner", options_.instance_id),
       waitset_(participant) {
   if (options_.learner_id == 0) options_.learner_id = static_cast<uint32_t>(::getpid());
@@ -192,11 +192,25 @@ void LearnerService::on_status(const cimarl_msg_Status& msg) {
   }
   if (std::string(msg.role) == "replay") {
     replay_size_ = msg.replay_size;
-    replay_dropped_ = msg.dropped_malformed + msg.dropped_foreign;
+    replay_dropped_ = msg.dropped_malformed + msg.dropped_foreign + msg.dropped_over_limit +
+                      msg.dropped_not_replay;
     return;
   }
   if (std::string(msg.role) != "worker") return;
-  WorkerReport& r = workers_[{msg.instance_id, msg.process_id}];
+  const std::pair<uint64_t, int64_t> key{msg.instance_id, msg.process_id};
+  auto it = workers_.find(key);
+  if (it == workers_.end()) {
+    const size_t limit = static_cast<size_t>(ctx_.cfg.limits().max_worker_reports());
+    if (workers_.size() >= limit) {  // refused, not evicted: the episode sums stay exact
+      drops_.count(dds::DropReason::kOverLimit,
+                   "topic cimarl/status, worker " + std::to_string(msg.instance_id) + " pid " +
+                       std::to_string(msg.process_id) + ": " + std::to_string(workers_.size()) +
+                       " worker processes known already (limits.max_worker_reports)");
+      return;
+    }
+    it = workers_.emplace(key, WorkerReport{}).first;
+  }
+  WorkerReport& r = it->second;
   r.episodes = std::max<int64_t>(r.episodes, static_cast<int64_t>(msg.episodes));
   r.env_steps = std::max<int64_t>(r.env_steps, static_cast<int64_t>(msg.env_steps));
   r.episode_return = msg.episode_return;
@@ -432,6 +446,7 @@ LearnerCounters LearnerService::counters() const {
   c.lag = summarize_lags(lags_);
   c.resumed_updates = resumed_updates_;
   c.resumed_version = resumed_version_;
+  c.worker_reports = workers_.size();
   return c;
 }
 

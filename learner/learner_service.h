@@ -49,6 +49,7 @@ struct LearnerCounters {
   LagSummary lag;
   int64_t resumed_updates = -1;  // -1: started fresh
   uint64_t resumed_version = 0;
+  uint64_t worker_reports = 0;  // worker processes in its table (limits.max_worker_reports)
 };
 
 class LearnerService {

@@ -58,6 +58,28 @@ std::string generate_run_id(const config::ExperimentConfig& cfg) {
   return cfg.algorithm() + "-" + stamp + "-" + std::to_string(::getpid());
 }
 
+dds::EndpointOptions reader_options(const config::ExperimentConfig& cfg, dds::TopicKind kind) {
+  const config::LimitsConfig& l = cfg.limits();
+  dds::EndpointOptions o;
+  switch (kind) {
+    case dds::TopicKind::kTransitions:
+      o.reader_max_samples = l.transitions_reader_samples();
+      break;
+    case dds::TopicKind::kSampleRequests:
+      o.reader_max_samples = l.requests_reader_samples();
+      break;
+    case dds::TopicKind::kSampleBatches:
+      o.reader_max_samples = l.batches_reader_samples();
+      break;
+    case dds::TopicKind::kStatus:
+      o.reader_max_instances = l.status_reader_instances();
+      break;
+    case dds::TopicKind::kPolicyWeights:
+      break;
+  }
+  return o;
+}
+
 double monotonic_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }

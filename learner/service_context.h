@@ -39,6 +39,11 @@ ServiceContext make_service_context(const config::ExperimentConfig& cfg);
 // A run id unique on this host and time ("<algo>-<yyyymmdd-hhmmss>-<pid>").
 std::string generate_run_id(const config::ExperimentConfig& cfg);
 
+// The options of a role's reader of `kind`: its resource limits from the config's limits.*
+// (transitions_reader_samples, requests_reader_samples, batches_reader_samples,
+// status_reader_instances).
+dds::EndpointOptions reader_options(const config::ExperimentConfig& cfg, dds::TopicKind kind);
+
 // Seconds on the monotonic clock since an arbitrary origin.
 double monotonic_seconds();
 

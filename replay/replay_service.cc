@@ -18,8 +18,6 @@
 namespace cimarl {
 namespace {
 
-constexpr uint32_t kMaxRequestBatchSize = 1u << 16;
-constexpr uint32_t kMaxRequestBatches = 1024;
 constexpr int kServeWriteAttempts = 3;
 constexpr double kBudgetStatusMinPeriodS = 0.002;
 constexpr double kWorkerReportPeriodS = 1.0;
@@ -35,13 +33,16 @@ ReplayService::ReplayService(const ServiceContext& ctx, const dds::Participant& 
                              ReplayServiceOptions options)
     : ctx_(ctx),
       options_(std::move(options)),
-      transitions_reader_(participant),
-      requests_reader_(participant),
+      transitions_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kTransitions)),
+      requests_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kSampleRequests)),
       batches_writer_(participant),
       status_(ctx, participant, "replay", options_.instance_id),
       waitset_(participant),
       buffer_(ctx.layout, ctx.cfg.train().replay_capacity()),
-      sample_rng_(Rng::derive(ctx.cfg.seed(), streams::kReplaySample)) {
+      sample_rng_(Rng::derive(ctx.cfg.seed(), streams::kReplaySample)),
+      sequences_(static_cast<size_t>(ctx.cfg.limits().max_tracked_workers())),
+      pending_(static_cast<size_t>(ctx.cfg.limits().max_pending_requests()),
+               static_cast<size_t>(ctx.cfg.limits().max_pending_requests_per_learner())) {
   waitset_.attach(transitions_reader_);
   waitset_.attach(requests_reader_);
   if (options_.restore && !options_.run_dir.empty()) restore_snapshot();
@@ -132,6 +133,13 @@ void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
     drops_.count(reason, "topic cimarl/transitions, worker " + std::to_string(msg.worker_id));
     return;
   }
+  if (!sequences_.admits(msg.worker_id)) {
+    drops_.count(dds::DropReason::kOverLimit,
+                 "topic cimarl/transitions, worker " + std::to_string(msg.worker_id) + ": " +
+                     std::to_string(sequences_.size()) +
+                     " workers tracked already (limits.max_tracked_workers)");
+    return;
+  }
   sequences_.observe(msg.worker_id, msg.sequence_number, msg.transitions.count, msg.policy_version);
   // Straight from the loaned sample into the ring.
   buffer_.append(msg.transitions.count, [&](float* dst, int64_t first, int64_t n) {
@@ -141,24 +149,44 @@ void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
 }
 
 void ReplayService::on_request(const cimarl_msg_SampleRequest& msg) {
+  const std::string origin =
+      "topic cimarl/sample_requests, learner " + std::to_string(msg.learner_id);
   dds::DropReason reason = dds::validate(msg, ctx_.identity);
-  if (reason == dds::DropReason::kNone &&
-      (msg.batch_size > kMaxRequestBatchSize || msg.n_batches > kMaxRequestBatches)) {
-    reason = dds::DropReason::kBadSize;
-  }
-  if (reason != dds::DropReason::kNone) {
-    drops_.count(reason, "topic cimarl/sample_requests, learner " + std::to_string(msg.learner_id));
+  // A learner of this run asks for rounds of train.batch_size transitions (anything else it
+  // would drop as bad_size), one round per request.
+  const uint32_t batch_size = static_cast<uint32_t>(ctx_.cfg.train().batch_size());
+  const uint32_t round = static_cast<uint32_t>(ctx_.batches_per_round);
+  if (reason == dds::DropReason::kNone && (msg.batch_size != batch_size || msg.n_batches > round)) {
+    drops_.count(dds::DropReason::kOutOfRange,
+                 origin + ": batch_size " + std::to_string(msg.batch_size) + ", n_batches " +
+                     std::to_string(msg.n_batches) + " (this run: train.batch_size " +
+                     std::to_string(batch_size) + ", at most " + std::to_string(round) +
+                     " batches a round)");
     return;
   }
-  ++requests_;
-  pending_.push_back({msg.request_id, msg.learner_id, msg.batch_size, msg.n_batches});
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(reason, origin);
+    return;
+  }
+  const size_t waiting = pending_.waiting_of(msg.learner_id);
+  const int refused =
+      pending_.push({msg.request_id, msg.learner_id, msg.batch_size, msg.n_batches, 0});
+  if (refused > 0) {
+    drops_.count(dds::DropReason::kOverLimit,
+                 origin + ": " + std::to_string(waiting) + " of its requests and " +
+                     std::to_string(pending_.size()) +
+                     " in all waiting (limits.max_pending_requests_per_learner " +
+                     std::to_string(pending_.max_per_learner()) + ", max_pending_requests " +
+                     std::to_string(pending_.max_total()) + ")");
+  }
+  if (pending_.waiting_of(msg.learner_id) > waiting) ++requests_;  // this one was queued
 }
 
 void ReplayService::serve() {
   bool served_any = false;
   while (!pending_.empty() && buffer_.size() > 0 &&
          batches_allowed() > batches_served_ + batches_credit_offset_) {
-    PendingRequest& req = pending_.front();
+    PendingRequest& req = *pending_.front();
     const size_t width = ctx_.layout.row_width();
     if (batch_rows_.size() < req.batch_size * width) batch_rows_.resize(req.batch_size * width);
     if (indices_.size() < req.batch_size) indices_.resize(req.batch_size);
@@ -220,9 +248,7 @@ void ReplayService::publish_status() {
   s.samples_served = samples_served_;
   s.replay_size = static_cast<uint64_t>(buffer_.size());
   s.insert_budget = compute_insert_budget();
-  uint64_t pending_batches = 0;
-  for (const auto& r : pending_) pending_batches += r.n_batches - r.next_batch;
-  s.queue_depth = pending_batches;
+  s.queue_depth = pending_.pending_batches();
   s.write_timeouts = batches_writer_.timeouts();
   fill_drops(drops_, s);
   status_.publish();
@@ -300,6 +326,9 @@ ReplayCounters ReplayService::counters() const {
   c.size = static_cast<uint64_t>(buffer_.size());
   c.insert_budget = compute_insert_budget();
   c.snapshots = snapshots_;
+  c.pending_requests = pending_.size();
+  c.request_learners = pending_.learners();
+  c.tracked_workers = sequences_.size();
   return c;
 }
 

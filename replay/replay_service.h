@@ -6,7 +6,6 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <string>
 #include <unordered_map>
@@ -17,6 +16,7 @@
 #include "common/random.h"
 #include "learner/service_context.h"
 #include "replay/replay_buffer.h"
+#include "replay/request_queue.h"
 
 namespace cimarl {
 
@@ -37,6 +37,10 @@ struct ReplayCounters {
   uint64_t size = 0;
   uint64_t insert_budget = 0;
   uint64_t snapshots = 0;
+  // Sizes of what peers fill (bounded by config limits.*).
+  uint64_t pending_requests = 0;  // sample requests waiting
+  uint64_t request_learners = 0;  // learner ids among them
+  uint64_t tracked_workers = 0;   // worker ids of the SequenceTracker
 };
 
 class ReplayService {
@@ -63,13 +67,6 @@ class ReplayService {
   void write_worker_report();
 
  private:
-  struct PendingRequest {
-    uint64_t request_id;
-    uint32_t learner_id;
-    uint32_t batch_size;
-    uint32_t n_batches;
-    uint32_t next_batch = 0;
-  };
   void restore_snapshot();
   void on_transitions(const cimarl_msg_TransitionBatch& msg);
   void on_request(const cimarl_msg_SampleRequest& msg);
@@ -88,7 +85,7 @@ class ReplayService {
   Rng sample_rng_;
   dds::DropCounter drops_{"replay"};
   dds::SequenceTracker sequences_;
-  std::deque<PendingRequest> pending_;
+  RequestQueue pending_;
   std::vector<float> batch_rows_;  // one served batch, as rows
   std::vector<int64_t> indices_;
   dds::TransitionArrays batch_arrays_;

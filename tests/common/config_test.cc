@@ -112,6 +112,27 @@ TEST(Config, FloatsMustBeFinite) {
   EXPECT_NE(msg.find("env.goal_range = nan"), std::string::npos) << msg;
 }
 
+TEST(Config, LimitsAreRangeChecked) {
+  config::ExperimentConfig cfg;
+  apply_overrides(cfg, {"limits.max_tracked_workers=0"});
+  std::string msg = error_of([&] { validate(cfg, "run.pbtxt"); });
+  EXPECT_NE(msg.find("limits.max_tracked_workers = 0"), std::string::npos) << msg;
+  cfg = config::ExperimentConfig();
+  apply_overrides(cfg, {"limits.status_reader_instances=2000000"});
+  msg = error_of([&] { validate(cfg, "run.pbtxt"); });
+  EXPECT_NE(msg.find("limits.status_reader_instances = 2000000"), std::string::npos) << msg;
+  cfg = config::ExperimentConfig();
+  apply_overrides(cfg,
+                  {"limits.max_pending_requests=8", "limits.max_pending_requests_per_learner=9"});
+  msg = error_of([&] { validate(cfg, "run.pbtxt"); });
+  EXPECT_NE(msg.find("limits.max_pending_requests_per_learner = 9"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("limits.max_pending_requests (8)"), std::string::npos) << msg;
+  cfg = config::ExperimentConfig();
+  apply_overrides(cfg,
+                  {"limits.max_pending_requests=8", "limits.max_pending_requests_per_learner=8"});
+  EXPECT_EQ(error_of([&] { validate(cfg, "ok"); }), "");
+}
+
 TEST(Config, TextRoundTrip) {
   config::ExperimentConfig cfg;
   apply_overrides(cfg, {"train.batch_size=77", "seed=9"});

@@ -1,1 +1,2 @@
-cimarl_test(replay_test SOURCES replay_buffer_test.cc service_snapshot_test.cc LIBS cimarl_replay)
+cimarl_test(replay_test SOURCES replay_buffer_test.cc service_snapshot_test.cc request_queue_test.cc
+            LIBS cimarl_replay)
