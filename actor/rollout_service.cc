@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -28,10 +29,11 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
       options_(options),
       transitions_writer_(participant),
       weights_reader_(participant),
-      status_reader_(participant),
+      status_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kStatus)),
       status_(ctx, participant, "worker", options.worker_id),
       waitset_(participant),
-      drops_("worker " + std::to_string(options.worker_id)) {
+      drops_("worker " + std::to_string(options.worker_id)),
+      budget_gate_(status_reader_, transitions_writer_, drops_, options.replay_match_grace_s) {
   sim::EnvOptions eo = sim::env_options(ctx_.cfg);
   // Worker 0's first incarnation draws the episodes of the single-process trainer.
   eo.stream_base = streams::env_base(options_.worker_id, options_.incarnation);
@@ -82,7 +84,7 @@ void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg,
   ++weights_received_;
 }
 
-void RolloutService::on_status(const cimarl_msg_Status& msg) {
+void RolloutService::on_status(const cimarl_msg_Status& msg, const dds_sample_info_t& info) {
   const dds::DropReason reason =
       dds::validate(msg, ctx_.identity, static_cast<uint32_t>(ctx_.metric_names.size()));
   if (reason != dds::DropReason::kNone) {
@@ -90,9 +92,15 @@ void RolloutService::on_status(const cimarl_msg_Status& msg) {
         reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
     return;
   }
-  if (std::string(msg.role) != "replay") return;
+  // Only the replay service this worker sends to sets its budget (insert_budget_gate.h).
+  if (const std::optional<uint64_t> budget = budget_gate_.offer(msg, info, monotonic_seconds())) {
+    set_budget(*budget);
+  }
+}
+
+void RolloutService::set_budget(uint64_t budget) {
   has_budget_ = true;
-  budget_ = msg.insert_budget;
+  budget_ = budget;
   published_at_budget_ = published_;
 }
 
@@ -100,7 +108,13 @@ void RolloutService::take_messages() {
   weights_reader_.take([this](const cimarl_msg_PolicyWeights& m, const dds_sample_info_t& info) {
     on_weights(m, info);
   });
-  status_reader_.take([this](const cimarl_msg_Status& m) { on_status(m); });
+  status_reader_.take(
+      [this](const cimarl_msg_Status& m, const dds_sample_info_t& info) { on_status(m, info); });
+  if (budget_gate_.holding()) {
+    if (const std::optional<uint64_t> budget = budget_gate_.recheck(monotonic_seconds())) {
+      set_budget(*budget);
+    }
+  }
   if (weights_waiting_) {  // between steps: the next step acts with the new actors
     worker_->set_policy(next_weights_, next_version_);
     weights_waiting_ = false;
@@ -275,6 +289,8 @@ RolloutCounters RolloutService::counters() const {
   c.policy_version = worker_->policy().version();
   c.weights_received = weights_received_;
   c.has_weights = has_weights_;
+  c.has_budget = has_budget_;
+  c.insert_budget = budget_;
   c.recent_return = mean(recent_return_);
   c.recent_metrics.resize(ctx_.metric_names.size());
   recent_metric_means(c.recent_metrics.data());

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "actor/insert_budget_gate.h"
 #include "actor/rollout.h"
 #include "common/dds/endpoint.h"
 #include "common/dds/messages.h"
@@ -26,6 +27,9 @@ struct RolloutServiceOptions {
   // Pause while replay's insert budget is used up (replay.max_unserved_rounds).
   bool follow_insert_budget = true;
   std::string run_dir;  // TensorBoard events into <run_dir>/tb/worker<id>/; empty: no files
+  // A Status of role replay from a writer not (yet) seen reading this worker's transitions is
+  // held this long for discovery to show the match, then refused (insert_budget_gate.h).
+  double replay_match_grace_s = 2.0;
 };
 
 struct RolloutCounters {
@@ -35,7 +39,9 @@ struct RolloutCounters {
   uint64_t policy_version = 0;  // of the actors acting now
   uint64_t weights_received = 0;
   bool has_weights = false;
-  double recent_return = 0;  // over the last 100 episodes
+  bool has_budget = false;     // an insert budget from replay has come
+  uint64_t insert_budget = 0;  // the latest one
+  double recent_return = 0;    // over the last 100 episodes
   std::vector<double>
       recent_metrics;  // the same episodes, per name of ServiceContext::metric_names
 };
@@ -62,7 +68,8 @@ class RolloutService {
  private:
   void take_messages();
   void on_weights(const cimarl_msg_PolicyWeights& msg, const dds_sample_info_t& info);
-  void on_status(const cimarl_msg_Status& msg);
+  void on_status(const cimarl_msg_Status& msg, const dds_sample_info_t& info);
+  void set_budget(uint64_t budget);
   bool may_publish(uint32_t rows) const;
   // Means of each metric over the recent episodes into out[metric].
   void recent_metric_means(double* out) const;
@@ -83,6 +90,7 @@ class RolloutService {
   StatusPublisher status_;
   ReaderWaitSet waitset_;
   dds::DropCounter drops_;
+  InsertBudgetGate budget_gate_;
 
   std::vector<float> step_rows_;
   dds::TransitionArrays pending_;
