@@ -299,7 +299,21 @@ void Launcher::take_statuses() {
       drops_.count(reason, std::string("topic cimarl/status, role ") + (m.role ? m.role : "?"));
       return;
     }
-    StatusCopy& copy = statuses_[{m.role, m.instance_id, m.process_id}];
+    const StatusKey key{m.role, m.instance_id, m.process_id};
+    auto it = statuses_.find(key);
+    if (it == statuses_.end()) {
+      const size_t limit = static_cast<size_t>(cfg_.limits().max_status_sources());
+      if (statuses_.size() >= limit) {  // refused, not evicted: sums over processes stay exact
+        drops_.count(dds::DropReason::kOverLimit,
+                     "topic cimarl/status, role " + key.role + " instance " +
+                         std::to_string(key.instance_id) + " pid " + std::to_string(key.pid) +
+                         ": " + std::to_string(statuses_.size()) +
+                         " status sources known already (limits.max_status_sources)");
+        return;
+      }
+      it = statuses_.emplace(key, StatusCopy{}).first;
+    }
+    StatusCopy& copy = it->second;
     copy.msg = m;
     copy.msg.run_id = copy.msg.experiment = copy.msg.role = nullptr;
     copy.episode_metrics.assign(m.episode_metrics._buffer,
@@ -317,12 +331,14 @@ nlohmann::json Launcher::combined() const {
   const cimarl_msg_Status* replay = nullptr;
   const cimarl_msg_Status* learner = nullptr;
   double replay_t = -1, learner_t = -1;
-  uint64_t drop[6] = {drops_.count_of(dds::DropReason::kForeignRun),
+  uint64_t drop[8] = {drops_.count_of(dds::DropReason::kForeignRun),
                       drops_.count_of(dds::DropReason::kFingerprintMismatch),
                       drops_.count_of(dds::DropReason::kBadSize),
                       drops_.count_of(dds::DropReason::kNonFinite),
                       drops_.count_of(dds::DropReason::kBadChecksum),
-                      drops_.count_of(dds::DropReason::kOutOfRange)};
+                      drops_.count_of(dds::DropReason::kOutOfRange),
+                      drops_.count_of(dds::DropReason::kOverLimit),
+                      drops_.count_of(dds::DropReason::kNotReplay)};
   std::map<uint64_t, std::pair<double, const StatusCopy*>> latest_worker;
   for (const auto& [key, s] : statuses_) {
     const cimarl_msg_Status& m = s.msg;
@@ -332,6 +348,8 @@ nlohmann::json Launcher::combined() const {
     drop[3] += m.dropped_non_finite;
     drop[4] += m.dropped_bad_checksum;
     drop[5] += m.dropped_out_of_range;
+    drop[6] += m.dropped_over_limit;
+    drop[7] += m.dropped_not_replay;
     if (key.role == "worker") {
       env_steps += m.env_steps;
       episodes += m.episodes;
@@ -390,7 +408,8 @@ nlohmann::json Launcher::combined() const {
   j["learner_restarts"] = learner_restarts;
   j["dropped"] = {{"foreign_run", drop[0]},  {"fingerprint_mismatch", drop[1]},
                   {"bad_size", drop[2]},     {"non_finite", drop[3]},
-                  {"bad_checksum", drop[4]}, {"out_of_range", drop[5]}};
+                  {"bad_checksum", drop[4]}, {"out_of_range", drop[5]},
+                  {"over_limit", drop[6]},   {"not_replay", drop[7]}};
   j["pids"] = pids;
   return j;
 }
@@ -466,7 +485,8 @@ int Launcher::run() {
   po.security_dir = args_.secure;
   po.security_role = "launcher";
   participant_ = std::make_unique<dds::Participant>(po);
-  status_reader_ = std::make_unique<dds::Reader<cimarl_msg_Status>>(*participant_);
+  status_reader_ = std::make_unique<dds::Reader<cimarl_msg_Status>>(
+      *participant_, reader_options(cfg_, dds::TopicKind::kStatus));
   spdlog::info("launch: run {} in {} on domain {} ({}), {} workers, until {} episodes",
                ctx_->identity.run_id, run_dir_, po.domain_id,
                participant_->domain().config().source, args_.workers, cfg_.train().episodes());

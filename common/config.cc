@@ -1,7 +1,10 @@
 #include "common/config.h"
 
+#include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -123,6 +126,10 @@ void apply_overrides(config::ExperimentConfig& cfg, const std::vector<std::strin
 
 namespace {
 
+// Upper end of every limits.* field: beyond it a bound no longer bounds memory usefully (and
+// samples x instances stays within Cyclone's 32-bit resource limits).
+constexpr int32_t kMaxLimit = 1 << 20;
+
 template <typename T>
 void require(bool ok, const std::string& origin, const std::string& field, T value,
              const std::string& rule) {
@@ -133,9 +140,30 @@ void require(bool ok, const std::string& origin, const std::string& field, T val
   }
 }
 
+// Every float field set in `m` (and its messages) is finite: NaN or infinity is no setting,
+// and fields without a range of their own (maac.reward_scale, curiosity.beta) would pass.
+void require_finite(const pb::Message& m, const std::string& prefix, const std::string& origin) {
+  const pb::Reflection* r = m.GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  r->ListFields(m, &fields);
+  for (const pb::FieldDescriptor* f : fields) {
+    if (f->is_repeated()) continue;  // the config has no repeated numbers
+    const std::string name = prefix + f->name();
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_FLOAT) {
+      require(std::isfinite(r->GetFloat(m, f)), origin, name, r->GetFloat(m, f), "must be finite");
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_DOUBLE) {
+      require(std::isfinite(r->GetDouble(m, f)), origin, name, r->GetDouble(m, f),
+              "must be finite");
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      require_finite(r->GetMessage(m, f), name + ".", origin);
+    }
+  }
+}
+
 }  // namespace
 
 void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
+  require_finite(cfg, "", origin);
   const auto& t = cfg.train();
   require(t.episodes() >= 0, origin, "train.episodes", t.episodes(), "must be >= 0");
   require(t.batch_size() > 0, origin, "train.batch_size", t.batch_size(), "must be > 0");
@@ -185,6 +213,26 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
           "must be in [0, 232] (higher ids fall outside the UDP port range)");
   require(d.transitions_per_message() > 0, origin, "dds.transitions_per_message",
           d.transitions_per_message(), "must be > 0");
+  const auto& l = cfg.limits();
+  const std::pair<const char*, int32_t> limits[] = {
+      {"limits.max_pending_requests", l.max_pending_requests()},
+      {"limits.max_pending_requests_per_learner", l.max_pending_requests_per_learner()},
+      {"limits.max_tracked_workers", l.max_tracked_workers()},
+      {"limits.max_worker_reports", l.max_worker_reports()},
+      {"limits.max_status_sources", l.max_status_sources()},
+      {"limits.transitions_reader_samples", l.transitions_reader_samples()},
+      {"limits.requests_reader_samples", l.requests_reader_samples()},
+      {"limits.batches_reader_samples", l.batches_reader_samples()},
+      {"limits.status_reader_instances", l.status_reader_instances()},
+  };
+  for (const auto& [field, value] : limits) {
+    require(value >= 1 && value <= kMaxLimit, origin, field, value,
+            "must be in [1, " + std::to_string(kMaxLimit) + "]");
+  }
+  require(
+      l.max_pending_requests_per_learner() <= l.max_pending_requests(), origin,
+      "limits.max_pending_requests_per_learner", l.max_pending_requests_per_learner(),
+      "must be <= limits.max_pending_requests (" + std::to_string(l.max_pending_requests()) + ")");
   const std::string& a = cfg.algorithm();
   require(a == "ddpg" || a == "maddpg" || a == "cimaddpg" || a == "maac" || a == "cimaac", origin,
           "algorithm", "'" + a + "'",

@@ -58,6 +58,28 @@ std::string generate_run_id(const config::ExperimentConfig& cfg) {
   return cfg.algorithm() + "-" + stamp + "-" + std::to_string(::getpid());
 }
 
+dds::EndpointOptions reader_options(const config::ExperimentConfig& cfg, dds::TopicKind kind) {
+  const config::LimitsConfig& l = cfg.limits();
+  dds::EndpointOptions o;
+  switch (kind) {
+    case dds::TopicKind::kTransitions:
+      o.reader_max_samples = l.transitions_reader_samples();
+      break;
+    case dds::TopicKind::kSampleRequests:
+      o.reader_max_samples = l.requests_reader_samples();
+      break;
+    case dds::TopicKind::kSampleBatches:
+      o.reader_max_samples = l.batches_reader_samples();
+      break;
+    case dds::TopicKind::kStatus:
+      o.reader_max_instances = l.status_reader_instances();
+      break;
+    case dds::TopicKind::kPolicyWeights:
+      break;
+  }
+  return o;
+}
+
 double monotonic_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
@@ -72,6 +94,8 @@ void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status) {
   status.dropped_non_finite = drops.count_of(DropReason::kNonFinite);
   status.dropped_bad_checksum = drops.count_of(DropReason::kBadChecksum);
   status.dropped_out_of_range = drops.count_of(DropReason::kOutOfRange);
+  status.dropped_over_limit = drops.count_of(DropReason::kOverLimit);
+  status.dropped_not_replay = drops.count_of(DropReason::kNotReplay);
 }
 
 StatusPublisher::StatusPublisher(const ServiceContext& ctx, const dds::Participant& participant,
