@@ -18,16 +18,20 @@ ReplayBuffer::ReplayBuffer(TransitionLayout layout, int64_t capacity)
   if (layout.n_agents <= 0 || layout.obs_dim <= 0 || layout.act_dim <= 0) {
     throw std::invalid_argument("replay layout needs positive agents, obs and action sizes");
   }
+  // A buffer of 2 MiB or more is 2 MiB aligned and advised for transparent huge pages; a
+  // smaller one (tests, fuzzing, tiny runs) would only waste the rest of the page.
   constexpr size_t kHugePage = size_t{2} << 20;
+  constexpr size_t kCacheLine = 64;
   const size_t bytes = static_cast<size_t>(capacity) * static_cast<size_t>(width_) * sizeof(float);
-  const size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
-  void* p = std::aligned_alloc(kHugePage, rounded);
+  const size_t align = bytes >= kHugePage ? kHugePage : kCacheLine;
+  const size_t rounded = (bytes + align - 1) / align * align;
+  void* p = std::aligned_alloc(align, rounded);
   if (p == nullptr) {
     throw std::runtime_error("replay: cannot allocate " + std::to_string(rounded >> 20) +
                              " MiB for " + std::to_string(capacity) + " transitions");
   }
   // Advice only: without transparent huge pages the buffer works the same, with more faults.
-  ::madvise(p, rounded, MADV_HUGEPAGE);
+  if (align == kHugePage) ::madvise(p, rounded, MADV_HUGEPAGE);
   data_.reset(static_cast<float*>(p));
 }
 

@@ -81,8 +81,8 @@ class ReplayBuffer {
   struct Free {
     void operator()(float* p) const;
   };
-  // Uninitialised, 2 MiB aligned and advised for transparent huge pages: pages are touched
-  // as rows arrive, a few hundred faults per GB instead of a quarter million.
+  // Uninitialised; from 2 MiB on, 2 MiB aligned and advised for transparent huge pages: pages
+  // are touched as rows arrive, a few hundred faults per GB instead of a quarter million.
   std::unique_ptr<float[], Free> data_;
 };
 

@@ -13,8 +13,8 @@
 
 using namespace cimarl;
 
-// Every input builds a ReplayBuffer, which asks for transparent huge pages; faulting a fresh
-// 2 MB page per input would dominate the run, so this process uses small pages.
+// Every input builds a ReplayBuffer (of 16 rows: cache-line aligned, no huge page); small
+// pages in this process all the same, so a change there cannot make each input fault 2 MB.
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   ::prctl(PR_SET_THP_DISABLE, 1, 0, 0, 0);
   return 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <set>
 #include <utility>
@@ -56,6 +57,17 @@ TEST(ReplayBuffer, WrapsAroundKeepingTheNewest) {
   for (int i = 0; i < 10; ++i) held.insert(static_cast<int>(rb.row(i)[0]));
   EXPECT_EQ(*held.begin(), 115);
   EXPECT_EQ(*held.rbegin(), 124);
+}
+
+TEST(ReplayBuffer, HugePageAlignedFromTwoMebibytesOnCacheLineAlignedBelow) {
+  const auto address = [](const ReplayBuffer& b) {
+    return reinterpret_cast<std::uintptr_t>(b.row(0));
+  };
+  const int64_t rows_in_2mib = (int64_t{2} << 20) / (kLayout.row_width() * 4);
+  const ReplayBuffer large(kLayout, rows_in_2mib + 1);
+  EXPECT_EQ(address(large) % (std::uintptr_t{2} << 20), 0u);
+  const ReplayBuffer small(kLayout, 16);  // 1600 bytes: not a page of its own
+  EXPECT_EQ(address(small) % 64, 0u);
 }
 
 TEST(ReplayBuffer, AppendWritesInPlaceInTwoPiecesWhenTheRingWraps) {
