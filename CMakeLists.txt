@@ -90,6 +90,7 @@ add_subdirectory(learner)
 add_subdirectory(replay)
 add_subdirectory(actor)
 add_subdirectory(idl)
+add_subdirectory(distributed)
 add_subdirectory(cli)
 
 if(CIMARL_BUILD_TESTS)

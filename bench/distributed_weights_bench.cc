@@ -19,8 +19,8 @@
 #include "common/dds/endpoint.h"
 #include "common/dds/messages.h"
 #include "common/dds/participant.h"
+#include "distributed/service_context.h"
 #include "learner/algorithm.h"
-#include "learner/service_context.h"
 
 namespace {
 

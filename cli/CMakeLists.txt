@@ -2,7 +2,8 @@ add_executable(cimarl main.cc flag_checks.cc sim_commands.cc bench_commands.cc t
                bench_update.cc)
 # Distributed roles and the launcher (owner: system, issue 4).
 target_sources(cimarl PRIVATE launch.cc secure_option.cc)
-target_link_libraries(cimarl PRIVATE cimarl_replay_service cimarl_learner_service cimarl_rollout_service)
+target_link_libraries(cimarl PRIVATE cimarl_replay_service cimarl_learner_service cimarl_rollout_service
+                      cimarl_launcher)
 target_link_libraries(cimarl PRIVATE cimarl_trainer cimarl_dds cimarl_common cimarl_sim CLI11::CLI11 nlohmann_json::nlohmann_json
                       cimarl_warnings cimarl_opt)
 target_include_directories(cimarl PRIVATE ${PROJECT_SOURCE_DIR})

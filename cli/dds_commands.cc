@@ -13,7 +13,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include "actor/rollout_service.h"
 #include "cli/commands.h"
 #include "cli/flag_checks.h"
 #include "cli/launch.h"
@@ -24,9 +23,10 @@
 #include "common/dds/participant.h"
 #include "common/files.h"
 #include "common/random_streams.h"
-#include "learner/learner_service.h"
-#include "learner/service_context.h"
-#include "replay/replay_service.h"
+#include "distributed/learner_service.h"
+#include "distributed/replay_service.h"
+#include "distributed/rollout_service.h"
+#include "distributed/service_context.h"
 #include "sim/env.h"
 
 namespace cimarl::cli {

@@ -21,6 +21,9 @@ endforeach()
 
 # Lint in the test suite: every tracked source is clang-formatted (deploy/lint.sh).
 add_test(NAME lint.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/lint.sh)
+# The layers go one way (deploy/check-layers.sh), and the check finds one that does not.
+add_test(NAME lint.layers
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/layers_test.sh ${PROJECT_SOURCE_DIR})
 
 # The README's main job (deploy/run.sh) on a reduced episode count, over loopback DDS.
 add_test(NAME deploy.main_job

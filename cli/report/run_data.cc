@@ -80,7 +80,8 @@ void flatten(const nlohmann::json& j, const std::string& prefix,
              std::vector<std::pair<std::string, double>>* out) {
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
-    if (key == "pids") continue;  // process ids, not counters
+    // Process ids and the ages of the counters: not counters.
+    if (key == "pids" || key == "status_age_s") continue;
     if (it->is_object()) {
       flatten(*it, key, out);
     } else if (it->is_number()) {

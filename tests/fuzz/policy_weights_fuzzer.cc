@@ -1,4 +1,4 @@
-// A worker's receipt of PolicyWeights (actor/rollout_service.cc on_weights): validate against
+// A worker's receipt of PolicyWeights (distributed/rollout_service.cc on_weights): validate against
 // its parameter count, then the block into the waiting weights.
 #include <algorithm>
 

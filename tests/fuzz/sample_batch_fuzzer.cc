@@ -1,4 +1,4 @@
-// The learner's receipt of a SampleBatch (learner/learner_service.cc on_batch): validate with
+// The learner's receipt of a SampleBatch (distributed/learner_service.cc on_batch): validate with
 // the batch size it asked for, then the rows into one batch slot.
 #include <spdlog/spdlog.h>
 

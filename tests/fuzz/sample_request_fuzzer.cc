@@ -1,4 +1,4 @@
-// The replay service's receipt of a SampleRequest (replay/replay_service.cc on_request).
+// The replay service's receipt of a SampleRequest (distributed/replay_service.cc on_request).
 #include <spdlog/spdlog.h>
 
 #include "tests/fuzz/dds_fuzz.h"

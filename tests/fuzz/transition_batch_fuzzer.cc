@@ -1,4 +1,4 @@
-// The replay service's receipt of a TransitionBatch (replay/replay_service.cc on_transitions):
+// The replay service's receipt of a TransitionBatch (distributed/replay_service.cc on_transitions):
 // validate, count the sequence, write the rows straight into the ring.
 #include <spdlog/spdlog.h>
 

@@ -11,10 +11,10 @@
 
 #include <gtest/gtest.h>
 
-#include "actor/rollout_service.h"
 #include "common/dds/participant.h"
-#include "learner/learner_service.h"
-#include "replay/replay_service.h"
+#include "distributed/learner_service.h"
+#include "distributed/replay_service.h"
+#include "distributed/rollout_service.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {

@@ -109,6 +109,16 @@ TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
     }
     EXPECT_EQ(read_json_file(run + "/children.json")["learner"].get<pid_t>(), learner);
     EXPECT_EQ(counter("learner_restarts"), 0);
+    // The counters are the new replay's, received within the last status periods.
+    EXPECT_TRUE(wait_until(
+        [&] {
+          const json s = status();
+          if (s.is_null()) return false;
+          const double age = s["status_age_s"]["replay"].get<double>();
+          return age >= 0.0 && age < 10.0;
+        },
+        seconds(10)))
+        << status();
   }
 
   // 3. The learner dies: the restart resumes from the latest checkpoint exactly.

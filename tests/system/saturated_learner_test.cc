@@ -14,7 +14,7 @@
 
 #include "common/dds/messages.h"
 #include "common/dds/participant.h"
-#include "learner/learner_service.h"
+#include "distributed/learner_service.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {

@@ -22,7 +22,7 @@
 #include "common/dds/messages.h"
 #include "common/dds/participant.h"
 #include "common/files.h"
-#include "learner/service_context.h"
+#include "distributed/service_context.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {

@@ -14,7 +14,7 @@
 #include "common/dds/endpoint.h"
 #include "common/dds/validation.h"
 #include "common/random.h"
-#include "learner/service_context.h"
+#include "distributed/service_context.h"
 #include "replay/replay_buffer.h"
 #include "replay/request_queue.h"
 

@@ -11,13 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "actor/insert_budget_gate.h"
 #include "actor/rollout.h"
 #include "common/dds/endpoint.h"
 #include "common/dds/messages.h"
 #include "common/dds/validation.h"
 #include "common/tensorboard/event_writer.h"
-#include "learner/service_context.h"
+#include "distributed/insert_budget_gate.h"
+#include "distributed/service_context.h"
 
 namespace cimarl {
 

@@ -1,4 +1,4 @@
-#include "learner/learner_service.h"
+#include "distributed/learner_service.h"
 
 #include <unistd.h>
 

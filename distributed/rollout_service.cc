@@ -1,4 +1,4 @@
-#include "actor/rollout_service.h"
+#include "distributed/rollout_service.h"
 
 #include <algorithm>
 #include <numeric>

@@ -1,4 +1,4 @@
-#include "learner/service_context.h"
+#include "distributed/service_context.h"
 
 #include <unistd.h>
 

@@ -19,11 +19,11 @@
 #include "common/dds/endpoint.h"
 #include "common/dds/validation.h"
 #include "common/tensorboard/event_writer.h"
+#include "distributed/service_context.h"
 #include "learner/algorithm.h"
 #include "learner/metrics_csv.h"
 #include "learner/periodic_eval.h"
 #include "learner/proto/checkpoint.pb.h"
-#include "learner/service_context.h"
 
 namespace cimarl {
 

@@ -1,4 +1,4 @@
-#include "actor/insert_budget_gate.h"
+#include "distributed/insert_budget_gate.h"
 
 #include <algorithm>
 #include <cstring>

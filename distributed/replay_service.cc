@@ -1,4 +1,4 @@
-#include "replay/replay_service.h"
+#include "distributed/replay_service.h"
 
 #include <algorithm>
 #include <chrono>

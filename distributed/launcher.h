@@ -1,0 +1,40 @@
+// The supervisor of a one-host distributed run (`cimarl launch`, cli/launch.cc): replay,
+// learner and K workers as child processes of this binary over DDS.
+#pragma once
+
+#include <atomic>
+#include <string>
+
+#include "common/config.h"
+
+namespace cimarl {
+
+// Exit status of a run stopped because a child failed more than max_restarts times.
+constexpr int kLaunchGivenUpExitCode = 3;
+
+// What the supervisor does beyond the config (the flags of `cimarl launch`, checked there).
+struct LaunchOptions {
+  int workers = 1;
+  int eval_episodes = 1000;
+  int64_t eval_seed = 12345;
+  double grace_s = 10;  // SIGTERM -> SIGKILL at a stop
+  int max_participants = 32;
+  bool no_progress = false;
+  // Supervision: a child that dies is started again after restart_delay_s, doubling with each
+  // failure within restart_window_s up to restart_delay_max_s; more than max_restarts failures
+  // within the window give up on it and stop the run.
+  int max_restarts = 5;
+  double restart_window_s = 60;
+  double restart_delay_s = 0.5;
+  double restart_delay_max_s = 10;
+  std::string secure;  // security directory (absolute), empty: no DDS Security
+};
+
+// Runs replay, learner and options.workers workers in `run_dir` (made if missing) with
+// `cfg` (validated, run id set) until the workers' episodes reach cfg.train.episodes or
+// `stop` turns true, stops them in order, evaluates the final checkpoint and prints it.
+// Returns 0 (episodes reached), 130 (stopped) or kLaunchGivenUpExitCode.
+int run_launcher(const LaunchOptions& options, const config::ExperimentConfig& cfg,
+                 const std::string& run_dir, const std::atomic<bool>& stop);
+
+}  // namespace cimarl
