@@ -261,12 +261,7 @@ std::string Launcher::last_log_line(const Child& c) const {
 void Launcher::take_statuses() {
   const double now = monotonic_seconds();
   status_reader_->take([&](const cimarl_msg_Status& m) {
-    const dds::DropReason reason =
-        dds::validate(m, ctx_->identity, static_cast<uint32_t>(ctx_->metric_names.size()));
-    if (reason != dds::DropReason::kNone) {
-      drops_.count(reason, std::string("topic cimarl/status, role ") + (m.role ? m.role : "?"));
-      return;
-    }
+    if (!accept_status(*ctx_, m, drops_)) return;
     const StatusKey key{m.role, m.instance_id, m.process_id};
     auto it = statuses_.find(key);
     if (it == statuses_.end()) {

@@ -183,13 +183,7 @@ void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
 }
 
 void LearnerService::on_status(const cimarl_msg_Status& msg) {
-  const dds::DropReason reason =
-      dds::validate(msg, ctx_.identity, static_cast<uint32_t>(ctx_.metric_names.size()));
-  if (reason != dds::DropReason::kNone) {
-    drops_.count(
-        reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
-    return;
-  }
+  if (!accept_status(ctx_, msg, drops_)) return;
   if (std::string(msg.role) == "replay") {
     replay_size_ = msg.replay_size;
     replay_dropped_ = msg.dropped_malformed + msg.dropped_foreign + msg.dropped_over_limit +

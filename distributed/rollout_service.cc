@@ -85,13 +85,7 @@ void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg,
 }
 
 void RolloutService::on_status(const cimarl_msg_Status& msg, const dds_sample_info_t& info) {
-  const dds::DropReason reason =
-      dds::validate(msg, ctx_.identity, static_cast<uint32_t>(ctx_.metric_names.size()));
-  if (reason != dds::DropReason::kNone) {
-    drops_.count(
-        reason, std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
-    return;
-  }
+  if (!accept_status(ctx_, msg, drops_)) return;
   // Only the replay service this worker sends to sets its budget (insert_budget_gate.h).
   if (const std::optional<uint64_t> budget = budget_gate_.offer(msg, info, monotonic_seconds())) {
     set_budget(*budget);

@@ -84,6 +84,16 @@ double monotonic_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+bool accept_status(const ServiceContext& ctx, const cimarl_msg_Status& msg,
+                   dds::DropCounter& drops) {
+  const dds::DropReason reason =
+      dds::validate(msg, ctx.identity, static_cast<uint32_t>(ctx.metric_names.size()));
+  if (reason == dds::DropReason::kNone) return true;
+  drops.count(reason,
+              std::string("topic cimarl/status, role ") + (msg.role != nullptr ? msg.role : "?"));
+  return false;
+}
+
 void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status) {
   using dds::DropReason;
   status.dropped_foreign = drops.foreign();

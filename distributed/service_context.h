@@ -47,6 +47,11 @@ dds::EndpointOptions reader_options(const config::ExperimentConfig& cfg, dds::To
 // Seconds on the monotonic clock since an arbitrary origin.
 double monotonic_seconds();
 
+// Validates a received Status against the run (identity, metric count); counts a refusal
+// in `drops`, naming the topic and the sender's role, and returns false for it.
+bool accept_status(const ServiceContext& ctx, const cimarl_msg_Status& msg,
+                   dds::DropCounter& drops);
+
 // Copies the counts of `drops` into the drop fields of a Status.
 void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status);
 
