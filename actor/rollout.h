@@ -1,5 +1,5 @@
 // A rollout worker: steps a batch of environments with the current actors (exploring) and
-// turns every env step into one transition row (replay/transition.h). It knows nothing of
+// turns every env step into one transition row (common/transition.h). It knows nothing of
 // replay, learner or transport; callers move the rows wherever they go.
 #pragma once
 
@@ -9,8 +9,8 @@
 
 #include "common/random.h"
 #include "common/thread_pool.h"
+#include "common/transition.h"
 #include "nn/policy.h"
-#include "replay/transition.h"
 #include "sim/env.h"
 
 namespace cimarl {

@@ -52,10 +52,11 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
   recent_return_.reserve(kRecentEpisodes);
   recent_metrics_.reserve(kRecentEpisodes * ctx_.metric_names.size());
   status_metrics_.assign(ctx_.metric_names.size(), 0.0);
-  step_rows_.resize(static_cast<size_t>(worker_->num_envs()) * ctx_.layout.row_width());
-  pending_capacity_ =
-      static_cast<uint32_t>(ctx_.cfg.dds().transitions_per_message() + worker_->num_envs() - 1);
-  pending_.resize(ctx_.shape, pending_capacity_);
+  // A message goes out once transitions_per_message rows are pending, so at most one step's
+  // rows fewer than that can be pending before a step.
+  const size_t capacity =
+      static_cast<size_t>(ctx_.cfg.dds().transitions_per_message()) + worker_->num_envs() - 1;
+  pending_rows_.resize(capacity * ctx_.layout.row_width());
   next_weights_.resize(worker_->policy().num_params());
   waitset_.attach(weights_reader_);
   waitset_.attach(status_reader_);
@@ -135,14 +136,13 @@ bool RolloutService::may_publish(uint32_t rows) const {
 
 bool RolloutService::publish_pending(const std::atomic<bool>& stop, int max_attempts) {
   if (pending_count_ == 0) return true;
-  pending_.resize(ctx_.shape, pending_count_);  // shrinks within capacity: no allocation
   cimarl_msg_TransitionBatch msg{};
   msg.run_id = const_cast<char*>(ctx_.identity.run_id.c_str());
   msg.fingerprint = ctx_.identity.fingerprint;
   msg.worker_id = options_.worker_id;
   msg.sequence_number = sequence_number_;
   msg.policy_version = pending_version_;
-  msg.transitions = dds::borrow_block(pending_);
+  msg.transitions = dds::borrow_rows(ctx_.layout, pending_rows_.data(), pending_count_);
   bool written = false;
   for (int attempt = 0; !written; ++attempt) {
     written = transitions_writer_.write(msg) == dds::WriteResult::kWritten;
@@ -150,7 +150,6 @@ bool RolloutService::publish_pending(const std::atomic<bool>& stop, int max_atte
     // Back pressure (KEEP_ALL): keep trying unless stopping or out of attempts.
     if (max_attempts > 0 ? attempt + 1 >= max_attempts : stop.load()) break;
   }
-  pending_.resize(ctx_.shape, pending_capacity_);
   if (!written) return false;
   ++sequence_number_;
   ++messages_;
@@ -176,10 +175,10 @@ bool RolloutService::poll(std::chrono::nanoseconds wait, const std::atomic<bool>
     waitset_.wait(wait);
     return false;
   }
-  worker_->step(step_rows_.data());
   if (pending_count_ == 0) pending_version_ = worker_->policy().version();
+  worker_->step(pending_rows_.data() +
+                static_cast<size_t>(pending_count_) * ctx_.layout.row_width());
   const uint32_t n = static_cast<uint32_t>(worker_->num_envs());
-  rows_to_arrays(step_rows_.data(), n, ctx_.layout, pending_count_, pending_);
   pending_count_ += n;
   env_steps_ += n;
   const size_t n_metrics = ctx_.metric_names.size();

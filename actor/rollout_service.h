@@ -92,9 +92,10 @@ class RolloutService {
   dds::DropCounter drops_;
   InsertBudgetGate budget_gate_;
 
-  std::vector<float> step_rows_;
-  dds::TransitionArrays pending_;
-  uint32_t pending_capacity_ = 0, pending_count_ = 0;
+  // Rows stepped and not yet published; each step writes its rows after the pending ones and
+  // the TransitionBatch borrows them: no copy before serialisation.
+  std::vector<float> pending_rows_;
+  uint32_t pending_count_ = 0;
   uint64_t sequence_number_ = 0;
   uint64_t pending_version_ = 0;  // oldest acting version among the pending rows
   nn::Params next_weights_;

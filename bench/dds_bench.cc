@@ -1,6 +1,7 @@
 // Transition throughput over DDS between two processes on loopback: a writer publishing
-// TransitionBatch messages as fast as KEEP_ALL allows and a reader that validates and copies
-// each one (what the replay service does). Compare with ddsperf: bench/dds_vs_ddsperf.sh.
+// TransitionBatch messages as fast as KEEP_ALL allows and a reader that validates each one
+// and copies its rows (one memcpy, what the replay service does into its ring). Compare with
+// ddsperf: bench/dds_vs_ddsperf.sh.
 //
 //   dds_bench [--seconds S] [--transitions N] [--domain D] [--dds-config FILE]
 //             [--role both|writer|reader] [--default-allocator] [--print-loopback-config]
@@ -14,12 +15,14 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "common/dds/allocator.h"
 #include "common/dds/endpoint.h"
 #include "common/dds/messages.h"
 #include "common/dds/participant.h"
 #include "common/dds/validation.h"
+#include "common/transition.h"
 
 namespace {
 
@@ -27,7 +30,7 @@ using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 using namespace cimarl::dds;
 
-constexpr TransitionShape kSimpleSpread{3, 18, 5};  // 3 agents, 18 obs, 5 act
+constexpr cimarl::TransitionLayout kSimpleSpread{3, 18, 5};  // 3 agents, 18 obs, 5 act
 constexpr uint64_t kFingerprint = 0x5eed;
 
 struct BenchArgs {
@@ -91,15 +94,19 @@ int run_writer(const BenchArgs& args) {
     std::fprintf(stderr, "dds_bench writer: no reader within 20 s\n");
     return 1;
   }
-  TransitionArrays arrays;
-  arrays.resize(kSimpleSpread, args.transitions);
-  for (size_t i = 0; i < arrays.obs.size(); ++i) arrays.obs[i] = 0.001f * i;
+  const size_t width = static_cast<size_t>(kSimpleSpread.row_width());
+  std::vector<float> rows(args.transitions * width, 0.0f);  // actions 0, not terminal
+  for (size_t t = 0; t < args.transitions; ++t) {
+    for (int k = 0; k < kSimpleSpread.joint_obs_dim(); ++k) {
+      rows[t * width + kSimpleSpread.obs_offset() + k] = 0.001f * (t * width + k);
+    }
+  }
   cimarl_msg_TransitionBatch msg;
   msg.run_id = const_cast<char*>(kRunId.c_str());
   msg.fingerprint = kFingerprint;
   msg.worker_id = 0;
   msg.policy_version = 0;
-  msg.transitions = borrow_block(arrays);
+  msg.transitions = borrow_rows(kSimpleSpread, rows.data(), args.transitions);
 
   uint64_t written = 0;
   const auto end = Clock::now() + std::chrono::duration<double>(args.seconds);
@@ -129,8 +136,7 @@ int run_reader(const BenchArgs& args) {
   const RunIdentity self{kRunId, kFingerprint};
   SequenceTracker sequences;
   DropCounter drops("dds_bench reader");
-  TransitionArrays copy;
-  copy.resize(kSimpleSpread, args.transitions);
+  std::vector<float> copy(static_cast<size_t>(args.transitions) * kSimpleSpread.row_width());
   uint64_t received = 0, published = UINT64_MAX, write_timeouts = 0;
   Clock::time_point first{}, last{};
   const auto deadline = Clock::now() + std::chrono::duration<double>(args.seconds) + 40s;
@@ -142,7 +148,9 @@ int run_reader(const BenchArgs& args) {
             drops.count(reason, "cimarl/transitions");
             return;
           }
-          copy_block(msg.transitions, copy);
+          if (copy.size() < msg.transitions.rows._length) copy.resize(msg.transitions.rows._length);
+          std::memcpy(copy.data(), msg.transitions.rows._buffer,
+                      msg.transitions.rows._length * sizeof(float));
           sequences.observe(msg.worker_id, msg.sequence_number);
           if (received++ == 0) first = Clock::now();
           last = Clock::now();
@@ -158,7 +166,7 @@ int run_reader(const BenchArgs& args) {
   // The first batch starts the clock, so it is not counted in the rate.
   const double batches_per_s = seconds > 0 ? (received - 1) / seconds : 0;
   const double bytes_per_batch =
-      args.transitions * (kSimpleSpread.floats_per_transition() * sizeof(float) + 1);
+      static_cast<double>(args.transitions) * kSimpleSpread.row_width() * sizeof(float);
   std::printf(
       "dds_bench: transitions/batch=%u bytes/batch=%.0f batches=%llu seconds=%.3f "
       "batches/s=%.0f transitions/s=%.0f MB/s=%.1f gaps=%llu dropped=%llu write_timeouts=%llu "

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Transition throughput of cimarl's DDS layer (bench/dds_bench) against ddsperf, both on
 # loopback with the same Cyclone configuration (cimarl's built-in loopback one) and the same
-# sample size (100 simple_spread transitions = 50500 bytes of payload).
+# sample size (100 simple_spread transitions of 127 floats = 50800 bytes of payload).
 #   bench/dds_vs_ddsperf.sh [BUILD_DIR] [SECONDS]
 set -euo pipefail
 # shellcheck source=bench/ddsperf_pair.sh
@@ -17,7 +17,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 config="$work/loopback.xml"
 "$bench" --print-loopback-config >"$config"
-size=50500
+size=50800
 
 echo "machine: $(uname -srm), $(nproc) cores, $(lscpu | sed -n 's/^Model name: *//p' | head -1)"
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"

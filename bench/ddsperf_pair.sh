@@ -15,7 +15,7 @@ run_ddsperf_pair() {
   local pub_job=$!
   { time CYCLONEDDS_URI="file://$config" "${sub[@]}" >"$dir/sub.out" 2>&1; } 2>"$dir/sub.time" || true
   wait "$pub_job" || true
-  # Per-second lines: "... size 50500 total N lost L delta D lost L rate R kS/s ...".
+  # Per-second lines: "... size 50800 total N lost L delta D lost L rate R kS/s ...".
   ddsperf_rate=$(awk '/size '"$size"' total/ { for (i = 1; i <= NF; ++i) if ($i == "rate") r = $(i + 1);
                    if (++n > 1) { sum += r; ++m } } END { if (m) printf "%.0f", sum / m * 1000; else print 0 }' \
     "$dir/sub.out")

@@ -3,7 +3,7 @@
 # built-in configuration; DDS tools get it on their own command line.
 #   bench/distributed_bench.sh [BUILD_DIR] [EPISODES] [SECONDS]
 # 1. transitions/s from one worker to replay (no learner, no rate limit) vs ddsperf with
-#    the same sample size (100 simple_spread transitions = 50500 bytes)
+#    the same sample size (100 simple_spread transitions of 127 floats = 50800 bytes)
 # 2. weight broadcast latency learner -> worker (bench/distributed_weights_bench)
 # 3. end to end: `cimarl launch --workers 1` vs `cimarl train`, episodes/s and greedy eval;
 #    the learner's time waiting for batches comes from launch's status.jsonl
@@ -20,7 +20,7 @@ work=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$work"' EXIT
 lo="$work/loopback.xml"
 "$build/bench/dds_bench" --print-loopback-config >"$lo"
-size=50500
+size=50800
 
 echo "machine: $(uname -srm), $(nproc) cores, $(lscpu | sed -n 's/^Model name: *//p' | head -1)"
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"

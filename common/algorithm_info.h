@@ -7,7 +7,7 @@
 #include <string>
 
 #include "common/proto/config.pb.h"
-#include "replay/transition.h"
+#include "common/transition.h"
 
 namespace cimarl {
 

@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "common/proto/config.pb.h"
+#include "common/transition.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "nn/policy.h"
-#include "replay/transition.h"
 
 namespace cimarl {
 

@@ -22,12 +22,12 @@
 
 #include "common/proto/config.pb.h"
 #include "common/random.h"
+#include "common/transition.h"
 #include "learner/algorithm.h"
 #include "learner/intrinsic_reward.h"
 #include "learner/running_stats.h"
 #include "nn/mlp.h"
 #include "nn/optim.h"
-#include "replay/transition.h"
 
 namespace cimarl {
 

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 
@@ -158,7 +159,7 @@ void LearnerService::ensure_requests() {
 }
 
 void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
-  dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.shape,
+  dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.layout,
                                          static_cast<uint32_t>(ctx_.cfg.train().batch_size()));
   // Replay answers a request (at most one round) with batches 0 .. n_batches - 1.
   if (reason == dds::DropReason::kNone &&
@@ -175,11 +176,20 @@ void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
     return;
   }
   const size_t slot = (ready_head_ + ready_count_) % slots_.size();
-  block_to_rows(msg.transitions, ctx_.layout, slots_[slot].data());
+  // The received rows are the batch: one copy out of the loaned sample.
+  std::memcpy(slots_[slot].data(), msg.transitions.rows._buffer,
+              msg.transitions.rows._length * sizeof(float));
   ++ready_count_;
   ++batches_received_;
   if (outstanding_ > 0) --outstanding_;
   last_batch_s_ = monotonic_seconds();
+}
+
+const float* LearnerService::latest_batch() const {
+  if (batches_received_ == 0) return nullptr;
+  // Batches fill the slot at ready_head_ + ready_count_ and are used from ready_head_ on, so
+  // the slot before that one was filled last.
+  return slots_[(ready_head_ + ready_count_ + slots_.size() - 1) % slots_.size()].data();
 }
 
 void LearnerService::on_status(const cimarl_msg_Status& msg) {

@@ -69,6 +69,9 @@ class LearnerService {
 
   LearnerCounters counters() const;
   const Algorithm& algorithm() const { return *algorithm_; }
+  // The rows of the batch received last (train.batch_size rows of the transition layout), as
+  // the updates read them; null before the first batch.
+  const float* latest_batch() const;
   const dds::DropCounter& drops() const { return drops_; }
 
  private:

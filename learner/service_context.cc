@@ -35,11 +35,9 @@ ServiceContext make_service_context(const config::ExperimentConfig& cfg) {
   // Shapes and metric names only: no role but the worker builds a world.
   const sim::EnvSpec spec = sim::scenario_spec(cfg);
   ctx.layout = TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim};
-  ctx.shape = dds::TransitionShape{static_cast<uint32_t>(spec.n_agents),
-                                   static_cast<uint32_t>(spec.obs_dim),
-                                   static_cast<uint32_t>(spec.act_dim)};
-  ctx.experiment = dds::ExperimentDescription{cfg.scenario(), ctx.shape.n_agents, ctx.shape.obs_dim,
-                                              ctx.shape.act_dim, cfg.algorithm()};
+  ctx.experiment = dds::ExperimentDescription{cfg.scenario(), static_cast<uint32_t>(spec.n_agents),
+                                              static_cast<uint32_t>(spec.obs_dim),
+                                              static_cast<uint32_t>(spec.act_dim), cfg.algorithm()};
   ctx.experiment_text = dds::describe_experiment(ctx.experiment);
   ctx.identity = dds::RunIdentity{cfg.dds().run_id(), dds::experiment_fingerprint(ctx.experiment)};
   ctx.episode_length = spec.episode_length;

@@ -1,7 +1,7 @@
 // What every distributed role (replay, learner, rollout worker, launcher) derives from the
 // experiment configuration: who it is on the wire (run id, fingerprint), the transition
-// shapes, the update schedule; plus the pieces they share (the Status heartbeat, waiting on
-// several readers at once; row <-> wire conversion is in common/dds/transition_rows.h).
+// layout (the rows of common/transition.h, on the wire as they are), the update schedule;
+// plus the pieces they share (the Status heartbeat, waiting on several readers at once).
 #pragma once
 
 #include <chrono>
@@ -13,10 +13,9 @@
 
 #include "common/dds/endpoint.h"
 #include "common/dds/messages.h"
-#include "common/dds/transition_rows.h"
 #include "common/dds/validation.h"
 #include "common/proto/config.pb.h"
-#include "replay/transition.h"
+#include "common/transition.h"
 
 namespace cimarl {
 
@@ -25,7 +24,6 @@ struct ServiceContext {
   dds::RunIdentity identity;
   dds::ExperimentDescription experiment;
   std::string experiment_text;  // describe_experiment(experiment), carried in Status
-  dds::TransitionShape shape;
   TransitionLayout layout;
   int episode_length = 0;
   int batches_per_round = 0;  // the algorithm's, times train.updates_per_round

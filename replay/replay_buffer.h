@@ -10,7 +10,7 @@
 #include <string_view>
 
 #include "common/random.h"
-#include "replay/transition.h"
+#include "common/transition.h"
 
 namespace cimarl {
 

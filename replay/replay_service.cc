@@ -128,7 +128,7 @@ uint64_t ReplayService::compute_insert_budget() const {
 }
 
 void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
-  const dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.shape);
+  const dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.layout);
   if (reason != dds::DropReason::kNone) {
     drops_.count(reason, "topic cimarl/transitions, worker " + std::to_string(msg.worker_id));
     return;
@@ -141,11 +141,9 @@ void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
     return;
   }
   sequences_.observe(msg.worker_id, msg.sequence_number, msg.transitions.count, msg.policy_version);
-  // Straight from the loaned sample into the ring.
-  buffer_.append(msg.transitions.count, [&](float* dst, int64_t first, int64_t n) {
-    block_range_to_rows(msg.transitions, ctx_.layout, static_cast<uint32_t>(first),
-                        static_cast<uint32_t>(n), dst);
-  });
+  // Straight from the loaned sample into the ring: the wire rows are the ring's rows (one
+  // memcpy, two when the ring wraps).
+  buffer_.add(msg.transitions.rows._buffer, msg.transitions.count);
 }
 
 void ReplayService::on_request(const cimarl_msg_SampleRequest& msg) {
@@ -192,8 +190,6 @@ void ReplayService::serve() {
     if (indices_.size() < req.batch_size) indices_.resize(req.batch_size);
     buffer_.sample_indices(sample_rng_, static_cast<int>(req.batch_size), indices_.data());
     buffer_.gather(indices_.data(), static_cast<int>(req.batch_size), batch_rows_.data());
-    batch_arrays_.resize(ctx_.shape, req.batch_size);
-    rows_to_arrays(batch_rows_.data(), req.batch_size, ctx_.layout, 0, batch_arrays_);
     cimarl_msg_SampleBatch msg{};
     msg.run_id = const_cast<char*>(ctx_.identity.run_id.c_str());
     msg.fingerprint = ctx_.identity.fingerprint;
@@ -201,7 +197,7 @@ void ReplayService::serve() {
     msg.learner_id = req.learner_id;
     msg.batch_index = req.next_batch;
     msg.replay_size = static_cast<uint64_t>(buffer_.size());
-    msg.transitions = dds::borrow_block(batch_arrays_);
+    msg.transitions = dds::borrow_rows(ctx_.layout, batch_rows_.data(), req.batch_size);
     if (!batches_writer_.write_retrying(msg, kServeWriteAttempts)) {
       // The learner that asked is gone (or stuck): its request is abandoned.
       ++dropped_requests_;

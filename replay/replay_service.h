@@ -60,6 +60,7 @@ class ReplayService {
 
   ReplayCounters counters() const;
   const dds::DropCounter& drops() const { return drops_; }
+  const ReplayBuffer& buffer() const { return buffer_; }  // the stored rows
   std::string snapshot_path() const;
   // <run_dir>/replay_workers.json: per worker batches, transitions, gaps, repeats, restarts
   // stored (SequenceTracker), rewritten every second and at the stop.
@@ -86,9 +87,8 @@ class ReplayService {
   dds::DropCounter drops_{"replay"};
   dds::SequenceTracker sequences_;
   RequestQueue pending_;
-  std::vector<float> batch_rows_;  // one served batch, as rows
+  std::vector<float> batch_rows_;  // one served batch, gathered; the SampleBatch borrows it
   std::vector<int64_t> indices_;
-  dds::TransitionArrays batch_arrays_;
   uint64_t transitions_restored_ = 0;
   uint64_t batches_served_ = 0, samples_served_ = 0, requests_ = 0, snapshots_ = 0;
   uint64_t batches_credit_offset_ = 0;  // batches the limiter allowed before a restore

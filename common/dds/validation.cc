@@ -78,25 +78,52 @@ DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIde
   return DropReason::kNone;
 }
 
-DropReason validate_block(const cimarl_msg_TransitionBlock& b, const TransitionShape& expected) {
-  if (!(TransitionShape{b.n_agents, b.obs_dim, b.act_dim} == expected)) return DropReason::kBadSize;
-  const uint64_t per_agent = static_cast<uint64_t>(b.count) * b.n_agents;
-  if (b.obs._length != per_agent * b.obs_dim || b.next_obs._length != per_agent * b.obs_dim ||
-      b.actions._length != per_agent * b.act_dim || b.rewards._length != per_agent ||
-      b.terminal._length != b.count) {
+namespace {
+
+bool same_shape(const cimarl_msg_TransitionBlock& b, const TransitionLayout& layout) {
+  return b.n_agents == static_cast<uint32_t>(layout.n_agents) &&
+         b.obs_dim == static_cast<uint32_t>(layout.obs_dim) &&
+         b.act_dim == static_cast<uint32_t>(layout.act_dim);
+}
+
+// Every row's terminal entry exactly 0 or 1 (a block that passed validate_block).
+bool terminals_are_flags(const cimarl_msg_TransitionBlock& b, const TransitionLayout& layout) {
+  const size_t width = static_cast<size_t>(layout.row_width());
+  const size_t terminal = static_cast<size_t>(layout.terminal_offset());
+  for (size_t i = 0; i < b.count; ++i) {
+    const float t = b.rows._buffer[i * width + terminal];
+    if (t != 0.0f && t != 1.0f) return false;
+  }
+  return true;
+}
+
+// Every row's actions within [0, 1] (a block that passed validate_block).
+bool actions_in_range(const cimarl_msg_TransitionBlock& b, const TransitionLayout& layout) {
+  const size_t width = static_cast<size_t>(layout.row_width());
+  const size_t first = static_cast<size_t>(layout.act_offset());
+  const size_t n = static_cast<size_t>(layout.joint_act_dim());
+  for (size_t i = 0; i < b.count; ++i) {
+    const float* actions = b.rows._buffer + i * width + first;
+    for (size_t k = 0; k < n; ++k) {
+      if (actions[k] < -kActionRangeSlack || actions[k] > 1.0f + kActionRangeSlack) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+DropReason validate_block(const cimarl_msg_TransitionBlock& b, const TransitionLayout& expected) {
+  if (!same_shape(b, expected)) return DropReason::kBadSize;
+  if (b.rows._length != static_cast<uint64_t>(b.count) * expected.row_width()) {
     return DropReason::kBadSize;
   }
-  if (!all_finite(b.obs._buffer, b.obs._length) ||
-      !all_finite(b.actions._buffer, b.actions._length) ||
-      !all_finite(b.rewards._buffer, b.rewards._length) ||
-      !all_finite(b.next_obs._buffer, b.next_obs._length)) {
-    return DropReason::kNonFinite;
-  }
+  if (!all_finite(b.rows._buffer, b.rows._length)) return DropReason::kNonFinite;
   return DropReason::kNone;
 }
 
 DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
-                    const TransitionShape& expected) {
+                    const TransitionLayout& expected) {
   if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
       r != DropReason::kNone) {
     return r;
@@ -109,12 +136,8 @@ DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& se
       msg.policy_version >= kMaxCount) {
     return DropReason::kOutOfRange;
   }
-  for (uint32_t i = 0; i < b.actions._length; ++i) {
-    const float a = b.actions._buffer[i];
-    if (a < -kActionRangeSlack || a > 1.0f + kActionRangeSlack) return DropReason::kOutOfRange;
-  }
-  for (uint32_t i = 0; i < b.terminal._length; ++i) {
-    if (b.terminal._buffer[i] > 1) return DropReason::kOutOfRange;
+  if (!actions_in_range(b, expected) || !terminals_are_flags(b, expected)) {
+    return DropReason::kOutOfRange;
   }
   return DropReason::kNone;
 }
@@ -132,16 +155,21 @@ DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self
 }
 
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
-                    const TransitionShape& expected) {
+                    const TransitionLayout& expected) {
   if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
       r != DropReason::kNone) {
     return r;
   }
-  return validate_block(msg.transitions, expected);
+  if (const DropReason r = validate_block(msg.transitions, expected); r != DropReason::kNone) {
+    return r;
+  }
+  // The learner uses the rows as they came: a terminal entry must be a flag.
+  return terminals_are_flags(msg.transitions, expected) ? DropReason::kNone
+                                                        : DropReason::kOutOfRange;
 }
 
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
-                    const TransitionShape& expected, uint32_t batch_size) {
+                    const TransitionLayout& expected, uint32_t batch_size) {
   if (const DropReason r = validate(msg, self, expected); r != DropReason::kNone) return r;
   return msg.transitions.count == batch_size ? DropReason::kNone : DropReason::kBadSize;
 }

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "common/dds/messages.h"
+#include "common/transition.h"
 #include "common/worker_sequence.h"
 #include "idl/cimarl.h"
 
@@ -69,21 +70,24 @@ uint64_t experiment_fingerprint(const ExperimentDescription& experiment);
 bool all_finite(const float* data, size_t n);
 
 DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIdentity& self);
-// Shape equal to `expected`, lengths = products of the declared sizes, floats finite.
-DropReason validate_block(const cimarl_msg_TransitionBlock& block, const TransitionShape& expected);
+// Shape equal to `expected`, rows of count x expected.row_width() floats (the wire layout,
+// common/transition.h), every float finite.
+DropReason validate_block(const cimarl_msg_TransitionBlock& block,
+                          const TransitionLayout& expected);
 
-// validate_block, and the values in range: at least one transition, actions in [0, 1],
-// terminal flags 0 or 1, a worker id within streams::kMaxWorkerId (65,535), sequence number
-// and policy version below kMaxCount.
+// validate_block, and the values in range: at least one transition, every row's actions in
+// [0, 1] and terminal entry 0 or 1, a worker id within streams::kMaxWorkerId (65,535),
+// sequence number and policy version below kMaxCount.
 DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
-                    const TransitionShape& expected);
+                    const TransitionLayout& expected);
 // Positive sizes, within kMaxRequestBatchSize and kMaxRequestBatches.
 DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self);
+// validate_block, and every row's terminal entry 0 or 1 (the learner uses the rows as they are).
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
-                    const TransitionShape& expected);
+                    const TransitionLayout& expected);
 // And exactly `batch_size` transitions (what the learner asked for).
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
-                    const TransitionShape& expected, uint32_t batch_size);
+                    const TransitionLayout& expected, uint32_t batch_size);
 // expected_num_params = 0 accepts any size; version below kMaxCount.
 DropReason validate(const cimarl_msg_PolicyWeights& msg, const RunIdentity& self,
                     uint32_t expected_num_params);

@@ -17,6 +17,7 @@
 #include "common/dds/messages.h"
 #include "common/dds/participant.h"
 #include "common/dds/validation.h"
+#include "common/transition.h"
 #include "dds_test_util.h"
 
 namespace cimarl::dds {
@@ -25,24 +26,33 @@ namespace {
 using namespace std::chrono_literals;
 using testing::test_domain;
 
-constexpr TransitionShape kSpread{3, 18, 5};
+constexpr TransitionLayout kSpread{3, 18, 5};
 
-TransitionArrays make_transitions(uint32_t count, float base) {
-  TransitionArrays arrays;
-  arrays.resize(kSpread, count);
-  for (size_t i = 0; i < arrays.obs.size(); ++i) arrays.obs[i] = base + 0.25f * i;
-  // Actions are probability vectors: distinct values in [0, 1] (validation refuses others).
-  for (size_t i = 0; i < arrays.actions.size(); ++i) {
-    arrays.actions[i] =
-        static_cast<float>((i * 37 + static_cast<size_t>(base * 10)) % 101) / 100.0f;
+// `count` rows of kSpread (common/transition.h), every float distinct in its part.
+std::vector<float> make_rows(uint32_t count, float base) {
+  const size_t width = static_cast<size_t>(kSpread.row_width());
+  std::vector<float> rows(count * width);
+  for (size_t t = 0; t < count; ++t) {
+    float* row = rows.data() + t * width;
+    for (int k = 0; k < kSpread.joint_obs_dim(); ++k) {
+      row[kSpread.obs_offset() + k] = base + 0.25f * (t * kSpread.joint_obs_dim() + k);
+      row[kSpread.next_obs_offset() + k] = base - 0.125f * (t * kSpread.joint_obs_dim() + k);
+    }
+    // Actions are probability vectors: distinct values in [0, 1] (validation refuses others).
+    for (int k = 0; k < kSpread.joint_act_dim(); ++k) {
+      const size_t i = t * kSpread.joint_act_dim() + k;
+      row[kSpread.act_offset() + k] =
+          static_cast<float>((i * 37 + static_cast<size_t>(base * 10)) % 101) / 100.0f;
+    }
+    for (int j = 0; j < kSpread.n_agents; ++j) {
+      row[kSpread.reward_offset(j)] = base * 0.001f * (t * kSpread.n_agents + j);
+    }
+    row[kSpread.terminal_offset()] = t % 7 == 0 ? 1.0f : 0.0f;
   }
-  for (size_t i = 0; i < arrays.rewards.size(); ++i) arrays.rewards[i] = base * 0.001f * i;
-  for (size_t i = 0; i < arrays.next_obs.size(); ++i) arrays.next_obs[i] = base - 0.125f * i;
-  for (size_t i = 0; i < arrays.terminal.size(); ++i) arrays.terminal[i] = i % 7 == 0;
-  return arrays;
+  return rows;
 }
 
-cimarl_msg_TransitionBatch batch_message(const std::string& run_id, const TransitionArrays& a,
+cimarl_msg_TransitionBatch batch_message(const std::string& run_id, const std::vector<float>& rows,
                                          uint64_t sequence_number) {
   cimarl_msg_TransitionBatch msg;
   msg.run_id = const_cast<char*>(run_id.c_str());
@@ -50,20 +60,23 @@ cimarl_msg_TransitionBatch batch_message(const std::string& run_id, const Transi
   msg.worker_id = 7;
   msg.sequence_number = sequence_number;
   msg.policy_version = 3;
-  msg.transitions = borrow_block(a);
+  msg.transitions =
+      borrow_rows(kSpread, rows.data(), static_cast<uint32_t>(rows.size() / kSpread.row_width()));
   return msg;
 }
 
+// The rows arrive as they were written: same shape, count, and bytes.
 TEST(DdsEndpoint, TransitionBatchRoundTripExact) {
   Participant participant(testing::loopback_options(test_domain(20)));
   Writer<cimarl_msg_TransitionBatch> writer(participant);
   Reader<cimarl_msg_TransitionBatch> reader(participant);
   ASSERT_TRUE(writer.wait_for_readers(1, 5s));
   const std::string run_id = testing::test_run_id();
-  const TransitionArrays sent = make_transitions(100, 1.5f);
+  const std::vector<float> sent = make_rows(100, 1.5f);
   ASSERT_EQ(writer.write(batch_message(run_id, sent, 0)), WriteResult::kWritten);
 
-  TransitionArrays received;
+  std::vector<float> received;
+  uint32_t count = 0, n_agents = 0, obs_dim = 0, act_dim = 0;
   size_t n = 0;
   const RunIdentity self{run_id, 42};
   const auto deadline = std::chrono::steady_clock::now() + 5s;
@@ -74,18 +87,22 @@ TEST(DdsEndpoint, TransitionBatchRoundTripExact) {
           EXPECT_EQ(msg.worker_id, 7u);
           EXPECT_EQ(msg.sequence_number, 0u);
           EXPECT_EQ(msg.policy_version, 3u);
-          copy_block(msg.transitions, received);
+          const cimarl_msg_TransitionBlock& b = msg.transitions;
+          count = b.count;
+          n_agents = b.n_agents;
+          obs_dim = b.obs_dim;
+          act_dim = b.act_dim;
+          received.assign(b.rows._buffer, b.rows._buffer + b.rows._length);
         },
         1s);
   }
   ASSERT_EQ(n, 1u);
-  EXPECT_EQ(received.count, 100u);
-  EXPECT_TRUE(received.shape == kSpread);
-  EXPECT_EQ(received.obs, sent.obs);
-  EXPECT_EQ(received.actions, sent.actions);
-  EXPECT_EQ(received.rewards, sent.rewards);
-  EXPECT_EQ(received.next_obs, sent.next_obs);
-  EXPECT_EQ(received.terminal, sent.terminal);
+  EXPECT_EQ(count, 100u);
+  EXPECT_EQ(n_agents, 3u);
+  EXPECT_EQ(obs_dim, 18u);
+  EXPECT_EQ(act_dim, 5u);
+  ASSERT_EQ(received.size(), sent.size());
+  EXPECT_EQ(std::memcmp(received.data(), sent.data(), sent.size() * sizeof(float)), 0);
 }
 
 TEST(DdsEndpoint, KeepAllDeliversEveryBatchInOrder) {
@@ -116,7 +133,7 @@ TEST(DdsEndpoint, KeepAllDeliversEveryBatchInOrder) {
           200ms);
     }
   });
-  const TransitionArrays sent = make_transitions(10, 0.5f);
+  const std::vector<float> sent = make_rows(10, 0.5f);
   for (uint64_t i = 0; i < kMessages; ++i) {
     ASSERT_TRUE(writer.write_retrying(batch_message(run_id, sent, i), 10)) << "message " << i;
   }

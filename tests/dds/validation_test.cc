@@ -11,25 +11,33 @@
 #include <vector>
 
 #include "common/dds/messages.h"
+#include "common/transition.h"
 
 namespace cimarl::dds {
 namespace {
 
-constexpr TransitionShape kShape{2, 4, 3};
+constexpr TransitionLayout kShape{2, 4, 3};
 
+// 5 rows of kShape: observations 0.5, actions, rewards and terminal 0.
 struct BatchFixture {
   std::string run_id = "run-a";
-  TransitionArrays arrays;
+  std::vector<float> rows;
   cimarl_msg_TransitionBatch msg;
-  BatchFixture() {
-    arrays.resize(kShape, 5);
-    std::fill(arrays.obs.begin(), arrays.obs.end(), 0.5f);
+  explicit BatchFixture(uint32_t count = 5) : rows(count * kShape.row_width(), 0.0f) {
+    for (uint32_t i = 0; i < count; ++i) {
+      std::fill_n(entry(i, kShape.obs_offset()), kShape.joint_obs_dim(), 0.5f);
+      std::fill_n(entry(i, kShape.next_obs_offset()), kShape.joint_obs_dim(), 0.5f);
+    }
     msg.run_id = const_cast<char*>(run_id.c_str());
     msg.fingerprint = 77;
     msg.worker_id = 1;
     msg.sequence_number = 0;
     msg.policy_version = 0;
-    msg.transitions = borrow_block(arrays);
+    msg.transitions = borrow_rows(kShape, rows.data(), count);
+  }
+  // Row `i`'s float at `offset` (TransitionLayout's offsets).
+  float* entry(uint32_t i, int offset) {
+    return rows.data() + static_cast<size_t>(i) * kShape.row_width() + offset;
   }
 };
 
@@ -61,17 +69,23 @@ TEST(DdsValidation, BadSizesDropped) {
   g.msg.transitions.count = 6;  // declared count differs from the sequence lengths
   EXPECT_EQ(validate(g.msg, kSelf, kShape), DropReason::kBadSize);
   BatchFixture h;
-  h.msg.transitions.terminal._length = 4;
+  h.msg.transitions.rows._length -= 1;  // a row one float short (the old wire's octet flag)
   EXPECT_EQ(validate(h.msg, kSelf, kShape), DropReason::kBadSize);
+  BatchFixture k;
+  k.msg.transitions.rows._length = 4 * kShape.row_width();  // rows of 4, count 5
+  EXPECT_EQ(validate(k.msg, kSelf, kShape), DropReason::kBadSize);
 }
 
 TEST(DdsValidation, NonFiniteDropped) {
   BatchFixture f;
-  f.arrays.next_obs[3] = std::numeric_limits<float>::quiet_NaN();
+  *f.entry(1, kShape.next_obs_offset(1) + 3) = std::numeric_limits<float>::quiet_NaN();
   EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNonFinite);
   BatchFixture g;
-  g.arrays.rewards[0] = -std::numeric_limits<float>::infinity();
+  *g.entry(0, kShape.reward_offset(0)) = -std::numeric_limits<float>::infinity();
   EXPECT_EQ(validate(g.msg, kSelf, kShape), DropReason::kNonFinite);
+  BatchFixture h;  // the terminal entry is a float like the rest
+  *h.entry(4, kShape.terminal_offset()) = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(validate(h.msg, kSelf, kShape), DropReason::kNonFinite);
 }
 
 TEST(DdsValidation, PolicyWeightsChecks) {
@@ -107,22 +121,29 @@ TEST(DdsValidation, SampleRequestNeedsPositiveSizes) {
 TEST(DdsValidation, TransitionValuesOutOfRangeDropped) {
   {
     BatchFixture f;
-    std::fill(f.arrays.actions.begin(), f.arrays.actions.end(), 1.0f);
-    f.arrays.actions[0] = 0.0f;
-    f.msg.transitions = borrow_block(f.arrays);
+    for (uint32_t i = 0; i < 5; ++i) {
+      std::fill_n(f.entry(i, kShape.act_offset()), kShape.joint_act_dim(), 1.0f);
+    }
+    *f.entry(0, kShape.act_offset()) = 0.0f;
+    *f.entry(2, kShape.terminal_offset()) = 1.0f;
     EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNone);
   }
+  // Every action entry of every row is checked (agent 1's last action of row 3 here).
   for (const float bad : {-0.01f, 1.01f, 1e30f}) {
     BatchFixture f;
-    f.arrays.actions[3] = bad;
-    f.msg.transitions = borrow_block(f.arrays);
+    *f.entry(3, kShape.act_offset(1) + 2) = bad;
     EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange) << bad;
   }
-  {
+  for (const float bad : {2.0f, 0.5f, -1.0f, 1e-30f}) {
     BatchFixture f;
-    f.arrays.terminal[2] = 2;
-    f.msg.transitions = borrow_block(f.arrays);
-    EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange);
+    *f.entry(4, kShape.terminal_offset()) = bad;
+    EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange) << bad;
+  }
+  {  // an action-sized value in the rewards or observations is not an action
+    BatchFixture f;
+    *f.entry(1, kShape.reward_offset(0)) = 7.0f;
+    *f.entry(1, kShape.obs_offset(1)) = -3.0f;
+    EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kNone);
   }
   DropCounter drops("test");
   drops.count(DropReason::kOutOfRange, "detail");
@@ -133,9 +154,7 @@ TEST(DdsValidation, TransitionValuesOutOfRangeDropped) {
 
 TEST(DdsValidation, TransitionCountsAndNumbersInRange) {
   {
-    BatchFixture f;
-    f.arrays.resize(kShape, 0);
-    f.msg.transitions = borrow_block(f.arrays);
+    BatchFixture f(0);
     EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange);  // no transitions
   }
   BatchFixture f;
@@ -294,6 +313,25 @@ TEST(DdsValidation, SampleBatchOfAnotherSizeDropped) {
   EXPECT_EQ(validate(b, kSelf, kShape, 4), DropReason::kBadSize);
   b.fingerprint = 78;  // identity is checked first
   EXPECT_EQ(validate(b, kSelf, kShape, 4), DropReason::kFingerprintMismatch);
+}
+
+// The learner uses a batch's rows as they came, so their terminal entries must be flags too;
+// sizes and finiteness as in a TransitionBatch.
+TEST(DdsValidation, SampleBatchRowsChecked) {
+  BatchFixture f;
+  cimarl_msg_SampleBatch b{};
+  b.run_id = f.msg.run_id;
+  b.fingerprint = f.msg.fingerprint;
+  b.transitions = f.msg.transitions;
+  *f.entry(3, kShape.terminal_offset()) = 1.0f;
+  EXPECT_EQ(validate(b, kSelf, kShape, 5), DropReason::kNone);
+  *f.entry(3, kShape.terminal_offset()) = 0.25f;
+  EXPECT_EQ(validate(b, kSelf, kShape, 5), DropReason::kOutOfRange);
+  *f.entry(3, kShape.terminal_offset()) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(validate(b, kSelf, kShape, 5), DropReason::kNonFinite);
+  *f.entry(3, kShape.terminal_offset()) = 0.0f;
+  b.transitions.rows._length += 1;
+  EXPECT_EQ(validate(b, kSelf, kShape, 5), DropReason::kBadSize);
 }
 
 TEST(DdsValidation, SequenceTrackerCountsGapsRepeatsRestarts) {

@@ -7,8 +7,6 @@
 #include <dds/ddsi/ddsi_cdrstream.h>
 #include <dds/ddsi/q_protocol.h>
 
-#include "common/dds/transition_rows.h"
-
 namespace cimarl::fuzz {
 namespace {
 
@@ -39,21 +37,19 @@ void read_sequence(FuzzReader& in, uint8_t flags, uint64_t derived,
 
 template <typename Owned>
 void read_block(FuzzReader& in, uint8_t flags, Owned& out, cimarl_msg_TransitionBlock& b) {
-  const dds::TransitionShape& s = fuzz_experiment().shape;
+  const TransitionLayout& l = fuzz_experiment().layout;
   b.count = in.u32();
-  b.n_agents = (flags & kOwnShape) != 0 ? s.n_agents : in.u32();
-  b.obs_dim = (flags & kOwnShape) != 0 ? s.obs_dim : in.u32();
-  b.act_dim = (flags & kOwnShape) != 0 ? s.act_dim : in.u32();
-  const uint64_t per_agent = static_cast<uint64_t>(b.count) * b.n_agents;
-  // Products that would overflow are as good as too long: cut at kMaxSequence anyway.
-  const auto times = [](uint64_t a, uint64_t c) {
-    return c != 0 && a > UINT64_MAX / c ? UINT64_MAX : a * c;
-  };
-  read_sequence(in, flags, times(per_agent, b.obs_dim), out.floats, b.obs);
-  read_sequence(in, flags, times(per_agent, b.act_dim), out.floats, b.actions);
-  read_sequence(in, flags, per_agent, out.floats, b.rewards);
-  read_sequence(in, flags, times(per_agent, b.obs_dim), out.floats, b.next_obs);
-  read_sequence(in, flags, b.count, out.octets, b.terminal);
+  b.n_agents = (flags & kOwnShape) != 0 ? static_cast<uint32_t>(l.n_agents) : in.u32();
+  b.obs_dim = (flags & kOwnShape) != 0 ? static_cast<uint32_t>(l.obs_dim) : in.u32();
+  b.act_dim = (flags & kOwnShape) != 0 ? static_cast<uint32_t>(l.act_dim) : in.u32();
+  // The row width of the declared sizes, N * (2 O + A + 1) + 1 (< 2^34 * 2^32: no overflow),
+  // then count rows; a product that would overflow is as good as too long (cut anyway).
+  const uint64_t width =
+      static_cast<uint64_t>(b.n_agents) * (2 * static_cast<uint64_t>(b.obs_dim) + b.act_dim + 1) +
+      1;
+  const uint64_t derived =
+      width > UINT64_MAX / (b.count == 0 ? 1 : b.count) ? UINT64_MAX : width * b.count;
+  read_sequence(in, flags, derived, out.floats, b.rows);
 }
 
 // Writer side of the above, for seeds.
@@ -69,11 +65,7 @@ void write_sequence(FuzzWriter& w, uint8_t flags, const Seq& seq) {
 void write_block(FuzzWriter& w, uint8_t flags, const cimarl_msg_TransitionBlock& b) {
   w.u32(b.count);
   if ((flags & kOwnShape) == 0) w.u32(b.n_agents).u32(b.obs_dim).u32(b.act_dim);
-  write_sequence(w, flags, b.obs);
-  write_sequence(w, flags, b.actions);
-  write_sequence(w, flags, b.rewards);
-  write_sequence(w, flags, b.next_obs);
-  write_sequence(w, flags, b.terminal);
+  write_sequence(w, flags, b.rows);
 }
 
 }  // namespace
@@ -83,7 +75,6 @@ const FuzzExperiment& fuzz_experiment() {
     FuzzExperiment x;
     const dds::ExperimentDescription d{"simple_spread", 3, 18, 5, "maddpg"};
     x.identity = {"fuzz-run", dds::experiment_fingerprint(d)};
-    x.shape = {d.n_agents, d.obs_dim, d.act_dim};
     x.layout = {3, 18, 5};
     x.batch_size = 4;
     x.num_params = 64;
@@ -256,37 +247,22 @@ std::string encode_cdr(const void* sample, const dds_topic_descriptor_t& desc) {
   return std::string(1, static_cast<char>(kModeCdr)) + out;
 }
 
-namespace {
-
-template <typename T, typename Seq>
-bool same(const std::vector<T>& v, const Seq& seq) {
-  return v.size() == seq._length &&
-         (v.empty() || std::memcmp(v.data(), seq._buffer, v.size() * sizeof(T)) == 0);
+void check_accepted_block(const cimarl_msg_TransitionBlock& b, const TransitionLayout& layout) {
+  CIMARL_FUZZ_CHECK(b.n_agents == static_cast<uint32_t>(layout.n_agents) &&
+                    b.obs_dim == static_cast<uint32_t>(layout.obs_dim) &&
+                    b.act_dim == static_cast<uint32_t>(layout.act_dim));
+  const size_t width = static_cast<size_t>(layout.row_width());
+  CIMARL_FUZZ_CHECK(b.rows._length == static_cast<uint64_t>(b.count) * width);
+  CIMARL_FUZZ_CHECK(dds::all_finite(b.rows._buffer, b.rows._length));
+  for (size_t i = 0; i < b.count; ++i) {
+    const float t = b.rows._buffer[i * width + layout.terminal_offset()];
+    CIMARL_FUZZ_CHECK(t == 0.0f || t == 1.0f);
+  }
 }
 
-}  // namespace
-
-void check_accepted_block(const cimarl_msg_TransitionBlock& b, const TransitionLayout& layout) {
-  const uint64_t per_agent = static_cast<uint64_t>(b.count) * b.n_agents;
-  CIMARL_FUZZ_CHECK(b.obs._length == per_agent * b.obs_dim);
-  CIMARL_FUZZ_CHECK(b.terminal._length == b.count);
-  std::vector<float> rows(static_cast<size_t>(b.count) * layout.row_width());
-  block_to_rows(b, layout, rows.data());
-  dds::TransitionArrays back;
-  back.resize({b.n_agents, b.obs_dim, b.act_dim}, b.count);
-  rows_to_arrays(rows.data(), b.count, layout, 0, back);
-  for (uint32_t i = 0; i < b.terminal._length; ++i) {
-    CIMARL_FUZZ_CHECK(back.terminal[i] == (b.terminal._buffer[i] != 0 ? 1 : 0));
-    back.terminal[i] = b.terminal._buffer[i];  // rows keep the flag as 0/1 only
-  }
-  CIMARL_FUZZ_CHECK(same(back.obs, b.obs) && same(back.actions, b.actions) &&
-                    same(back.rewards, b.rewards) && same(back.next_obs, b.next_obs) &&
-                    same(back.terminal, b.terminal));
-  dds::TransitionArrays copy;
-  dds::copy_block(b, copy);
-  CIMARL_FUZZ_CHECK(copy.count == b.count && same(copy.obs, b.obs) &&
-                    same(copy.actions, b.actions) && same(copy.rewards, b.rewards) &&
-                    same(copy.next_obs, b.next_obs) && same(copy.terminal, b.terminal));
+bool same_rows(const float* a, const float* b, size_t n, const TransitionLayout& layout) {
+  return n == 0 ||
+         std::memcmp(a, b, n * static_cast<size_t>(layout.row_width()) * sizeof(float)) == 0;
 }
 
 }  // namespace cimarl::fuzz

@@ -18,8 +18,8 @@
 
 #include "common/dds/messages.h"
 #include "common/dds/validation.h"
+#include "common/transition.h"
 #include "idl/cimarl.h"
-#include "replay/transition.h"
 #include "tests/fuzz/fuzz_input.h"
 
 namespace cimarl::fuzz {
@@ -27,7 +27,6 @@ namespace cimarl::fuzz {
 // The experiment on the receiving side.
 struct FuzzExperiment {
   dds::RunIdentity identity;
-  dds::TransitionShape shape;
   TransitionLayout layout;
   uint32_t batch_size = 0;  // what the learner asked for
   uint32_t num_params = 0;  // the worker's actor parameter block
@@ -44,7 +43,7 @@ enum FieldFlags : uint8_t {
   kNullStrings = 16,    // Status role and experiment null (Cyclone never does this)
 };
 constexpr uint8_t kModeFields = 0, kModeCdr = 1, kCdrByteSwapped = 2;
-// Longest sequence a fields input makes (floats or octets); a longer one is cut to this,
+// Longest sequence a fields input makes (floats or doubles); a longer one is cut to this,
 // more than an input of libFuzzer's default 4096 bytes can fill.
 constexpr uint32_t kMaxSequence = 4096;
 
@@ -56,7 +55,6 @@ struct OwnedMessage {
   std::deque<std::string> strings;
   std::deque<std::vector<float>> floats;
   std::deque<std::vector<double>> doubles;
-  std::deque<std::vector<uint8_t>> octets;
 };
 
 void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_TransitionBatch>& out);
@@ -101,8 +99,10 @@ void with_message(const uint8_t* data, size_t size, const dds_topic_descriptor_t
   accept(owned.msg);
 }
 
-// What every accepted block must satisfy: lengths as declared, wire -> rows -> wire and
-// copy_block give back exactly the received values.
+// What every accepted block must satisfy: the experiment's shape, count rows of its width,
+// every float finite, every terminal entry 0 or 1.
 void check_accepted_block(const cimarl_msg_TransitionBlock& block, const TransitionLayout& layout);
+// True if `n` rows at `a` and `b` are the same bytes.
+bool same_rows(const float* a, const float* b, size_t n, const TransitionLayout& layout);
 
 }  // namespace cimarl::fuzz

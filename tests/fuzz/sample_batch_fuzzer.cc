@@ -1,8 +1,10 @@
 // The learner's receipt of a SampleBatch (learner/learner_service.cc on_batch): validate with
-// the batch size it asked for, then the rows into one batch slot.
+// the batch size it asked for, then the rows into one batch slot (one copy).
 #include <spdlog/spdlog.h>
 
-#include "common/dds/transition_rows.h"
+#include <cstring>
+#include <vector>
+
 #include "tests/fuzz/dds_fuzz.h"
 
 using namespace cimarl;
@@ -17,14 +19,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static dds::DropCounter drops("fuzz learner");
   fuzz::with_message<cimarl_msg_SampleBatch>(
       data, size, cimarl_msg_SampleBatch_desc, [&](const cimarl_msg_SampleBatch& msg) {
-        const dds::DropReason reason = dds::validate(msg, e.identity, e.shape, e.batch_size);
+        const dds::DropReason reason = dds::validate(msg, e.identity, e.layout, e.batch_size);
         drops.count(reason, "topic cimarl/sample_batches");
         if (reason != dds::DropReason::kNone) return;
         CIMARL_FUZZ_CHECK(msg.transitions.count == e.batch_size);
+        fuzz::check_accepted_block(msg.transitions, e.layout);
         // Exactly one slot of batch_size rows, as the learner holds them.
         std::vector<float> slot(static_cast<size_t>(e.batch_size) * e.layout.row_width());
-        block_to_rows(msg.transitions, e.layout, slot.data());
-        fuzz::check_accepted_block(msg.transitions, e.layout);
+        CIMARL_FUZZ_CHECK(msg.transitions.rows._length == slot.size());
+        std::memcpy(slot.data(), msg.transitions.rows._buffer, slot.size() * sizeof(float));
+        CIMARL_FUZZ_CHECK(
+            fuzz::same_rows(slot.data(), msg.transitions.rows._buffer, e.batch_size, e.layout));
       });
   return 0;
 }

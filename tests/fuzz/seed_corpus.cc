@@ -37,17 +37,26 @@ void seed(const std::string& target, const std::string& name, const std::string&
   write_file_atomic(g_out + "/" + target + "/seed-" + name, bytes);
 }
 
-// A valid block of `count` transitions of the fuzz experiment's shape.
+// Valid rows of `count` transitions of the fuzz experiment's layout; the last one terminal.
 struct Block {
-  dds::TransitionArrays arrays;
-  explicit Block(uint32_t count) {
-    arrays.resize(fuzz_experiment().shape, count);
+  std::vector<float> rows;
+  uint32_t count;
+  explicit Block(uint32_t n) : count(n) {
+    const TransitionLayout& l = fuzz_experiment().layout;
+    const size_t width = static_cast<size_t>(l.row_width());
+    rows.assign(n * width, 0.0f);
     float v = 0;
-    for (float& x : arrays.obs) x = (v += 0.25f) - 2;
-    for (size_t i = 0; i < arrays.actions.size(); ++i) arrays.actions[i] = (i % 5) * 0.25f;
-    for (size_t i = 0; i < arrays.rewards.size(); ++i) arrays.rewards[i] = -0.5f * i;
-    for (float& x : arrays.next_obs) x = (v += 0.5f);
-    for (size_t i = 0; i < arrays.terminal.size(); ++i) arrays.terminal[i] = i + 1 == count;
+    for (size_t t = 0; t < n; ++t) {
+      float* row = rows.data() + t * width;
+      for (int k = 0; k < l.joint_obs_dim(); ++k) row[l.obs_offset() + k] = (v += 0.25f) - 2;
+      for (int k = 0; k < l.joint_act_dim(); ++k) row[l.act_offset() + k] = (k % 5) * 0.25f;
+      for (int j = 0; j < l.n_agents; ++j) row[l.reward_offset(j)] = -0.5f * (t * l.n_agents + j);
+      for (int k = 0; k < l.joint_obs_dim(); ++k) row[l.next_obs_offset() + k] = (v += 0.5f);
+      row[l.terminal_offset()] = t + 1 == n ? 1.0f : 0.0f;
+    }
+  }
+  cimarl_msg_TransitionBlock block() const {
+    return dds::borrow_rows(fuzz_experiment().layout, rows.data(), count);
   }
 };
 
@@ -81,9 +90,9 @@ void message_seeds() {
     m.worker_id = 1;
     m.sequence_number = 5;
     m.policy_version = 2;
-    m.transitions = dds::borrow_block(b.arrays);
+    m.transitions = b.block();
     dds_seeds("transition_batch", m, cimarl_msg_TransitionBatch_desc,
-              [&](const auto& x) { return dds::validate(x, e.identity, e.shape); });
+              [&](const auto& x) { return dds::validate(x, e.identity, e.layout); });
   }
   {
     Block b(e.batch_size);
@@ -93,9 +102,9 @@ void message_seeds() {
     m.request_id = 9;
     m.batch_index = 1;
     m.replay_size = 1000;
-    m.transitions = dds::borrow_block(b.arrays);
+    m.transitions = b.block();
     dds_seeds("sample_batch", m, cimarl_msg_SampleBatch_desc,
-              [&](const auto& x) { return dds::validate(x, e.identity, e.shape, e.batch_size); });
+              [&](const auto& x) { return dds::validate(x, e.identity, e.layout, e.batch_size); });
   }
   {
     cimarl_msg_SampleRequest m{};

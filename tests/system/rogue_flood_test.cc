@@ -31,6 +31,7 @@
 #include "common/dds/participant.h"
 #include "learner/learner_service.h"
 #include "replay/replay_service.h"
+#include "tests/support/transition_rows.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {
@@ -96,15 +97,8 @@ bool write_until_taken(dds::Writer<T>& writer, const T& msg, std::atomic<uint64_
   return true;
 }
 
-dds::TransitionArrays plausible(const ServiceContext& ctx, uint32_t count) {
-  dds::TransitionArrays a;
-  a.resize(ctx.shape, count);
-  std::fill(a.obs.begin(), a.obs.end(), 0.25f);
-  std::fill(a.actions.begin(), a.actions.end(), 0.2f);
-  std::fill(a.rewards.begin(), a.rewards.end(), 0.0f);
-  std::fill(a.next_obs.begin(), a.next_obs.end(), 0.25f);
-  std::fill(a.terminal.begin(), a.terminal.end(), 0);
-  return a;
+std::vector<float> plausible(const ServiceContext& ctx, uint32_t count) {
+  return test_support::filled_rows(ctx.layout, count, {0.25f, 0.2f, 0.0f, 0.25f});
 }
 
 cimarl_msg_Status rogue_status(const ServiceContext& ctx, const char* role, uint64_t instance,
@@ -230,13 +224,13 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
       if (!ok) rogue_failed = true;
     };
     // Transitions of many worker ids, 10 each: replay tracks 8 workers (the real one and 7).
-    const dds::TransitionArrays a = plausible(ctx, 10);
+    const std::vector<float> a = plausible(ctx, 10);
     for (uint32_t w = 0; w < kFakeWorkers; ++w) {
       cimarl_msg_TransitionBatch t{};
       t.run_id = const_cast<char*>(ctx.identity.run_id.c_str());
       t.fingerprint = ctx.identity.fingerprint;
       t.worker_id = 1000 + w;
-      t.transitions = dds::borrow_block(a);
+      t.transitions = dds::borrow_rows(ctx.layout, a.data(), 10);
       must(write_until_taken(rogue.transitions, t, &transition_waits, &abort_flood));
       ++transitions_written;
     }
@@ -276,14 +270,14 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
       }
     }
     // Batches for the real learner with a batch index no replay sends.
-    const dds::TransitionArrays b = plausible(ctx, 64);
+    const std::vector<float> b = plausible(ctx, 64);
     for (uint32_t i = 0; i < 5; ++i) {
       cimarl_msg_SampleBatch s{};
       s.run_id = const_cast<char*>(ctx.identity.run_id.c_str());
       s.fingerprint = ctx.identity.fingerprint;
       s.learner_id = kLearnerId;
       s.batch_index = 1000 + i;
-      s.transitions = dds::borrow_block(b);
+      s.transitions = dds::borrow_rows(ctx.layout, b.data(), 64);
       must(write_until_taken(rogue.batches, s, nullptr, &abort_flood));
     }
   });

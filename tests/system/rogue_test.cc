@@ -15,6 +15,7 @@
 #include "common/dds/participant.h"
 #include "learner/learner_service.h"
 #include "replay/replay_service.h"
+#include "tests/support/transition_rows.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {
@@ -44,17 +45,20 @@ uint64_t fingerprint_of(Fault f, const ServiceContext& ctx) {
   return f == Fault::kFingerprint ? ctx.identity.fingerprint ^ 1 : ctx.identity.fingerprint;
 }
 
-dds::TransitionArrays arrays_for(Fault f, const ServiceContext& ctx, uint32_t count) {
-  dds::TransitionArrays a;
-  a.resize(ctx.shape, count);
-  std::fill(a.obs.begin(), a.obs.end(), 0.5f);
-  std::fill(a.actions.begin(), a.actions.end(), 0.2f);
-  std::fill(a.rewards.begin(), a.rewards.end(), 1e6f);  // would wreck learning if used
-  std::fill(a.next_obs.begin(), a.next_obs.end(), 0.5f);
-  std::fill(a.terminal.begin(), a.terminal.end(), 0);
-  if (f == Fault::kNonFinite) a.rewards[0] = std::numeric_limits<float>::quiet_NaN();
-  if (f == Fault::kBadSize) a.obs.pop_back();
-  return a;
+// Rewards of 1e6 would wreck learning if used.
+std::vector<float> rows_for(Fault f, const ServiceContext& ctx, uint32_t count) {
+  std::vector<float> rows = test_support::filled_rows(ctx.layout, count, {0.5f, 0.2f, 1e6f, 0.5f});
+  if (f == Fault::kNonFinite) rows[ctx.layout.reward_offset()] = std::nanf("");
+  return rows;
+}
+
+// A block of the rows; of a float fewer than its count needs for kBadSize.
+cimarl_msg_TransitionBlock block_for(Fault f, const ServiceContext& ctx,
+                                     const std::vector<float>& rows) {
+  cimarl_msg_TransitionBlock b = dds::borrow_rows(
+      ctx.layout, rows.data(), static_cast<uint32_t>(rows.size() / ctx.layout.row_width()));
+  if (f == Fault::kBadSize) --b.rows._length;
+  return b;
 }
 
 TEST(SystemRogue, MalformedAndForeignMessagesAreDroppedAndCounted) {
@@ -103,22 +107,22 @@ TEST(SystemRogue, MalformedAndForeignMessagesAreDroppedAndCounted) {
                                 Fault::kNonFinite};
   uint32_t learner_id = 0;
   for (const Fault f : block_faults) {
-    const dds::TransitionArrays a = arrays_for(f, ctx, 10);
+    const std::vector<float> a = rows_for(f, ctx, 10);
     cimarl_msg_TransitionBatch t{};
     t.run_id = const_cast<char*>(run_of(f, ctx));
     t.fingerprint = fingerprint_of(f, ctx);
     t.worker_id = 7;
     t.sequence_number = 1000;
-    t.transitions = dds::borrow_block(a);
+    t.transitions = block_for(f, ctx, a);
     ASSERT_EQ(rogue.transitions.write(t), dds::WriteResult::kWritten);
 
-    const dds::TransitionArrays b = arrays_for(f, ctx, 64);
+    const std::vector<float> b = rows_for(f, ctx, 64);
     cimarl_msg_SampleBatch s{};
     s.run_id = const_cast<char*>(run_of(f, ctx));
     s.fingerprint = fingerprint_of(f, ctx);
     s.request_id = 1;
     s.learner_id = learner_id;  // 0 = the learner's own id below after the first pass
-    s.transitions = dds::borrow_block(b);
+    s.transitions = block_for(f, ctx, b);
     ASSERT_EQ(rogue.batches.write(s), dds::WriteResult::kWritten);
   }
   const Fault request_faults[] = {Fault::kForeignRun, Fault::kFingerprint, Fault::kBadSize};

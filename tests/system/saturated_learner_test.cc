@@ -50,15 +50,23 @@ TEST(SystemLearner, StatusCountersAdvanceOnTheirPeriodWhileSaturated) {
   dds::Reader<cimarl_msg_SampleRequest> requests(participant);
   dds::Writer<cimarl_msg_SampleBatch> batches(participant);
   dds::Reader<cimarl_msg_Status> statuses(participant);
-  dds::TransitionArrays arrays;
   const uint32_t batch = static_cast<uint32_t>(cfg.train().batch_size());
-  arrays.resize(ctx.shape, batch);
-  for (size_t i = 0; i < arrays.obs.size(); ++i) arrays.obs[i] = 0.5f * std::sin(0.1f * i);
-  for (size_t i = 0; i < arrays.next_obs.size(); ++i)
-    arrays.next_obs[i] = 0.5f * std::cos(0.1f * i);
-  for (size_t i = 0; i < arrays.actions.size(); ++i) arrays.actions[i] = 0.2f * std::sin(0.3f * i);
-  for (size_t i = 0; i < arrays.rewards.size(); ++i) arrays.rewards[i] = -0.01f * (i % 7);
-  std::fill(arrays.terminal.begin(), arrays.terminal.end(), uint8_t{0});
+  const TransitionLayout& l = ctx.layout;
+  std::vector<float> rows(static_cast<size_t>(batch) * l.row_width(), 0.0f);  // not terminal
+  for (uint32_t t = 0; t < batch; ++t) {
+    float* row = rows.data() + static_cast<size_t>(t) * l.row_width();
+    for (int k = 0; k < l.joint_obs_dim(); ++k) {
+      const float i = static_cast<float>(t * l.joint_obs_dim() + k);
+      row[l.obs_offset() + k] = 0.5f * std::sin(0.1f * i);
+      row[l.next_obs_offset() + k] = 0.5f * std::cos(0.1f * i);
+    }
+    for (int k = 0; k < l.joint_act_dim(); ++k) {
+      row[l.act_offset() + k] =
+          0.2f * std::sin(0.3f * static_cast<float>(t * l.joint_act_dim() + k));
+    }
+    for (int j = 0; j < l.n_agents; ++j)
+      row[l.reward_offset(j)] = -0.01f * ((t * l.n_agents + j) % 7);
+  }
 
   LearnerServiceOptions options;
   options.run_dir = run;
@@ -88,7 +96,7 @@ TEST(SystemLearner, StatusCountersAdvanceOnTheirPeriodWhileSaturated) {
       msg.learner_id = p.learner_id;
       msg.batch_index = p.next;
       msg.replay_size = 1000000;
-      msg.transitions = dds::borrow_block(arrays);
+      msg.transitions = dds::borrow_rows(ctx.layout, rows.data(), batch);
       ASSERT_TRUE(batches.write_retrying(msg, 10));
       if (++p.next == p.left) pending.pop_front();
     }

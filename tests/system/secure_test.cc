@@ -23,6 +23,7 @@
 #include "common/dds/participant.h"
 #include "common/files.h"
 #include "learner/service_context.h"
+#include "tests/support/transition_rows.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {
@@ -88,22 +89,12 @@ class LaunchedRun {
   std::unique_ptr<LaunchProcess> process_;
 };
 
-// `count` transitions per batch of valid values for the run (they would be stored if used).
-dds::TransitionArrays plausible_transitions(const ServiceContext& ctx, uint32_t count) {
-  dds::TransitionArrays a;
-  a.resize(ctx.shape, count);
-  std::fill(a.obs.begin(), a.obs.end(), 0.25f);
-  std::fill(a.actions.begin(), a.actions.end(), 0.1f);
-  std::fill(a.rewards.begin(), a.rewards.end(), -1.0f);
-  std::fill(a.next_obs.begin(), a.next_obs.end(), 0.25f);
-  std::fill(a.terminal.begin(), a.terminal.end(), 0);
-  return a;
-}
-
 // Publishes `batches` batches as worker `worker_id`; returns how many were written.
 int publish_transitions(dds::Writer<cimarl_msg_TransitionBatch>& writer, const ServiceContext& ctx,
                         uint32_t worker_id, int batches, uint32_t count) {
-  const dds::TransitionArrays a = plausible_transitions(ctx, count);
+  // Valid values for the run: they would be stored if used.
+  const std::vector<float> rows =
+      test_support::filled_rows(ctx.layout, count, {0.25f, 0.1f, -1.0f, 0.25f});
   int written = 0;
   for (int k = 0; k < batches; ++k) {
     cimarl_msg_TransitionBatch t{};
@@ -111,7 +102,7 @@ int publish_transitions(dds::Writer<cimarl_msg_TransitionBatch>& writer, const S
     t.fingerprint = ctx.identity.fingerprint;
     t.worker_id = worker_id;
     t.sequence_number = static_cast<uint64_t>(k);
-    t.transitions = dds::borrow_block(a);
+    t.transitions = dds::borrow_rows(ctx.layout, rows.data(), count);
     if (writer.write(t) == dds::WriteResult::kWritten) ++written;
   }
   return written;

@@ -1,9 +1,11 @@
-// The row layout of one transition, shared by rollout, replay, the wire and the learner.
+// The row layout of one transition, shared by rollout, replay, the wire (TransitionBlock.rows,
+// idl/cimarl.idl) and the learner: every hop copies rows as they are.
 //
 // A row is W = N*O + N*A + N + N*O + 1 floats:
 //   [ obs_1 .. obs_N | act_1 .. act_N | reward_1 .. reward_N | next_obs_1 .. next_obs_N | terminal
 //   ]
-// so that the first N*O + N*A floats are exactly a centralized critic's input column.
+// so that the first N*O + N*A floats are exactly a centralized critic's input column; terminal
+// is 1.0 (the episode terminated) or 0.0.
 #pragma once
 
 #include <cstdint>

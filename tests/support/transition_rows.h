@@ -1,0 +1,34 @@
+// Rows of the transition layout (common/transition.h) with one value per part, for tests that
+// publish transitions of their own (TransitionBlock.rows carries them as they are).
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "common/transition.h"
+
+namespace cimarl::test_support {
+
+struct RowValues {
+  float obs = 0, action = 0, reward = 0, next_obs = 0, terminal = 0;
+};
+
+// `count` rows, each with every entry of a part set to that part's value.
+inline std::vector<float> filled_rows(const TransitionLayout& layout, uint32_t count,
+                                      const RowValues& v) {
+  const size_t width = static_cast<size_t>(layout.row_width());
+  std::vector<float> rows(count * width);
+  for (size_t t = 0; t < count; ++t) {
+    float* row = rows.data() + t * width;
+    std::fill_n(row + layout.obs_offset(), layout.joint_obs_dim(), v.obs);
+    std::fill_n(row + layout.act_offset(), layout.joint_act_dim(), v.action);
+    std::fill_n(row + layout.reward_offset(), layout.n_agents, v.reward);
+    std::fill_n(row + layout.next_obs_offset(), layout.joint_obs_dim(), v.next_obs);
+    row[layout.terminal_offset()] = v.terminal;
+  }
+  return rows;
+}
+
+}  // namespace cimarl::test_support
