@@ -65,6 +65,16 @@ cimarl_msg_TransitionBatch batch_message(const std::string& run_id, const std::v
   return msg;
 }
 
+// A Status whose strings point into the arguments (they must outlive it).
+cimarl_msg_Status status_borrowing(const std::string& run_id, const std::string& experiment,
+                                   const std::string& role) {
+  cimarl_msg_Status status{};
+  status.run_id = const_cast<char*>(run_id.c_str());
+  status.experiment = const_cast<char*>(experiment.c_str());
+  status.role = const_cast<char*>(role.c_str());
+  return status;
+}
+
 // The rows arrive as they were written: same shape, count, and bytes.
 TEST(DdsEndpoint, TransitionBatchRoundTripExact) {
   Participant participant(testing::loopback_options(test_domain(20)));
@@ -200,11 +210,8 @@ TEST(DdsEndpoint, StatusKeepsLatestPerInstance) {
   Writer<cimarl_msg_Status> writer(participant);
   Reader<cimarl_msg_Status> reader(participant);
   ASSERT_TRUE(writer.wait_for_readers(1, 5s));
-  std::string role = "worker", experiment = "x";
-  cimarl_msg_Status status{};
-  status.run_id = const_cast<char*>(run_id.c_str());
-  status.experiment = const_cast<char*>(experiment.c_str());
-  status.role = const_cast<char*>(role.c_str());
+  const std::string role = "worker", experiment = "x";
+  cimarl_msg_Status status = status_borrowing(run_id, experiment, role);
   for (uint64_t steps = 1; steps <= 10; ++steps) {
     status.instance_id = steps % 2;
     status.env_steps = steps;
@@ -283,11 +290,8 @@ TEST(DdsEndpoint, StatusReaderHoldsAtMostItsInstances) {
   Reader<cimarl_msg_Status> reader(participant, options);
   Writer<cimarl_msg_Status> writer(participant, options);
   ASSERT_TRUE(writer.wait_for_readers(1, 5s));
-  std::string role = "worker", experiment = "x";
-  cimarl_msg_Status status{};
-  status.run_id = const_cast<char*>(run_id.c_str());
-  status.experiment = const_cast<char*>(experiment.c_str());
-  status.role = const_cast<char*>(role.c_str());
+  const std::string role = "worker", experiment = "x";
+  cimarl_msg_Status status = status_borrowing(run_id, experiment, role);
   int written = 0;
   for (uint64_t id = 0; id < 10; ++id) {
     status.instance_id = id;
