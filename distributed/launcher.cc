@@ -294,25 +294,9 @@ nlohmann::json Launcher::combined() const {
   const cimarl_msg_Status* replay = nullptr;
   const cimarl_msg_Status* learner = nullptr;
   double replay_t = -1, learner_t = -1;
-  uint64_t drop[8] = {drops_.count_of(dds::DropReason::kForeignRun),
-                      drops_.count_of(dds::DropReason::kFingerprintMismatch),
-                      drops_.count_of(dds::DropReason::kBadSize),
-                      drops_.count_of(dds::DropReason::kNonFinite),
-                      drops_.count_of(dds::DropReason::kBadChecksum),
-                      drops_.count_of(dds::DropReason::kOutOfRange),
-                      drops_.count_of(dds::DropReason::kOverLimit),
-                      drops_.count_of(dds::DropReason::kNotReplay)};
   std::map<uint64_t, std::pair<double, const StatusCopy*>> latest_worker;
   for (const auto& [key, s] : statuses_) {
     const cimarl_msg_Status& m = s.msg;
-    drop[0] += m.dropped_foreign_run;
-    drop[1] += m.dropped_fingerprint_mismatch;
-    drop[2] += m.dropped_bad_size;
-    drop[3] += m.dropped_non_finite;
-    drop[4] += m.dropped_bad_checksum;
-    drop[5] += m.dropped_out_of_range;
-    drop[6] += m.dropped_over_limit;
-    drop[7] += m.dropped_not_replay;
     if (key.role == "worker") {
       env_steps += m.env_steps;
       episodes += m.episodes;
@@ -369,10 +353,14 @@ nlohmann::json Launcher::combined() const {
   j["worker_restarts"] = worker_restarts;
   j["replay_restarts"] = replay_restarts;
   j["learner_restarts"] = learner_restarts;
-  j["dropped"] = {{"foreign_run", drop[0]},  {"fingerprint_mismatch", drop[1]},
-                  {"bad_size", drop[2]},     {"non_finite", drop[3]},
-                  {"bad_checksum", drop[4]}, {"out_of_range", drop[5]},
-                  {"over_limit", drop[6]},   {"not_replay", drop[7]}};
+  // Over all roles' statuses and launch's own refusals, one key per reason.
+  nlohmann::json dropped = nlohmann::json::object();
+  for (const StatusDropField& f : kStatusDropFields) {
+    uint64_t n = drops_.count_of(f.reason);
+    for (const auto& [key, s] : statuses_) n += s.msg.*f.count;
+    dropped[dds::drop_reason_name(f.reason)] = n;
+  }
+  j["dropped"] = dropped;
   j["pids"] = pids;
   // How old the replay and learner counters above are (-1: none yet): a killed role's last
   // counters stand until its successor reports.

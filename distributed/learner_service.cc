@@ -10,7 +10,6 @@
 #include <spdlog/spdlog.h>
 
 #include "common/config.h"
-#include "common/dds/error.h"
 #include "common/files.h"
 #include "common/tensorboard/tags.h"
 #include "learner/checkpoint.h"
@@ -20,13 +19,6 @@ namespace {
 
 constexpr int kKeepCheckpoints = 3;
 constexpr size_t kLagWindow = 1000;
-
-uint32_t publication_total_matched(dds_entity_t writer) {
-  dds_publication_matched_status_t status{};
-  dds::check_return(dds_get_publication_matched_status(writer, &status),
-                    "reading the publication-matched status");
-  return status.total_count;
-}
 
 }  // namespace
 
@@ -126,7 +118,7 @@ void LearnerService::publish_weights() {
 
 void LearnerService::ensure_requests() {
   if (requests_writer_.matched_readers() == 0) return;  // no replay (yet, or any more)
-  const uint32_t total = publication_total_matched(requests_writer_.handle());
+  const uint32_t total = requests_writer_.total_matched_readers();
   const double now = monotonic_seconds();
   const bool new_replay = total != seen_replay_readers_;
   const bool silent =

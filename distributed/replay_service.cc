@@ -149,21 +149,21 @@ void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
 void ReplayService::on_request(const cimarl_msg_SampleRequest& msg) {
   const std::string origin =
       "topic cimarl/sample_requests, learner " + std::to_string(msg.learner_id);
-  dds::DropReason reason = dds::validate(msg, ctx_.identity);
+  if (const dds::DropReason reason = dds::validate(msg, ctx_.identity);
+      reason != dds::DropReason::kNone) {
+    drops_.count(reason, origin);
+    return;
+  }
   // A learner of this run asks for rounds of train.batch_size transitions (anything else it
   // would drop as bad_size), one round per request.
   const uint32_t batch_size = static_cast<uint32_t>(ctx_.cfg.train().batch_size());
   const uint32_t round = static_cast<uint32_t>(ctx_.batches_per_round);
-  if (reason == dds::DropReason::kNone && (msg.batch_size != batch_size || msg.n_batches > round)) {
+  if (msg.batch_size != batch_size || msg.n_batches > round) {
     drops_.count(dds::DropReason::kOutOfRange,
                  origin + ": batch_size " + std::to_string(msg.batch_size) + ", n_batches " +
                      std::to_string(msg.n_batches) + " (this run: train.batch_size " +
                      std::to_string(batch_size) + ", at most " + std::to_string(round) +
                      " batches a round)");
-    return;
-  }
-  if (reason != dds::DropReason::kNone) {
-    drops_.count(reason, origin);
     return;
   }
   const size_t waiting = pending_.waiting_of(msg.learner_id);

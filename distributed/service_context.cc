@@ -93,17 +93,9 @@ bool accept_status(const ServiceContext& ctx, const cimarl_msg_Status& msg,
 }
 
 void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status) {
-  using dds::DropReason;
   status.dropped_foreign = drops.foreign();
   status.dropped_malformed = drops.malformed();
-  status.dropped_foreign_run = drops.count_of(DropReason::kForeignRun);
-  status.dropped_fingerprint_mismatch = drops.count_of(DropReason::kFingerprintMismatch);
-  status.dropped_bad_size = drops.count_of(DropReason::kBadSize);
-  status.dropped_non_finite = drops.count_of(DropReason::kNonFinite);
-  status.dropped_bad_checksum = drops.count_of(DropReason::kBadChecksum);
-  status.dropped_out_of_range = drops.count_of(DropReason::kOutOfRange);
-  status.dropped_over_limit = drops.count_of(DropReason::kOverLimit);
-  status.dropped_not_replay = drops.count_of(DropReason::kNotReplay);
+  for (const StatusDropField& f : kStatusDropFields) status.*f.count = drops.count_of(f.reason);
 }
 
 StatusPublisher::StatusPublisher(const ServiceContext& ctx, const dds::Participant& participant,

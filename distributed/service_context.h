@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,25 @@ double monotonic_seconds();
 // in `drops`, naming the topic and the sender's role, and returns false for it.
 bool accept_status(const ServiceContext& ctx, const cimarl_msg_Status& msg,
                    dds::DropCounter& drops);
+
+// Each drop reason and the Status field that carries its count (launch sums them by name,
+// dds::drop_reason_name, into status.jsonl's `dropped`).
+struct StatusDropField {
+  dds::DropReason reason;
+  uint64_t cimarl_msg_Status::*count;
+};
+inline constexpr StatusDropField kStatusDropFields[] = {
+    {dds::DropReason::kForeignRun, &cimarl_msg_Status::dropped_foreign_run},
+    {dds::DropReason::kFingerprintMismatch, &cimarl_msg_Status::dropped_fingerprint_mismatch},
+    {dds::DropReason::kBadSize, &cimarl_msg_Status::dropped_bad_size},
+    {dds::DropReason::kNonFinite, &cimarl_msg_Status::dropped_non_finite},
+    {dds::DropReason::kBadChecksum, &cimarl_msg_Status::dropped_bad_checksum},
+    {dds::DropReason::kOutOfRange, &cimarl_msg_Status::dropped_out_of_range},
+    {dds::DropReason::kOverLimit, &cimarl_msg_Status::dropped_over_limit},
+    {dds::DropReason::kNotReplay, &cimarl_msg_Status::dropped_not_replay},
+};
+static_assert(std::size(kStatusDropFields) + 1 == dds::kDropReasonCount,
+              "every drop reason but kNone has its Status field");
 
 // Copies the counts of `drops` into the drop fields of a Status.
 void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status);
