@@ -54,12 +54,15 @@ void RolloutWorker::step(float* rows, bool exploring) {
   const int w = layout_.row_width();
   const float* obs = env_->observations();
   policy_.act(obs, m, exploring, temperature_, rng_, actions_.data(), pool_.get());
+  // An agent whose own episode was over before this step is frozen in it.
+  const uint8_t* was_done = env_->agent_done();
   for (int e = 0; e < m; ++e) {
     float* row = rows + static_cast<size_t>(e) * w;
     for (int j = 0; j < n; ++j) {
-      std::copy_n(obs + (static_cast<size_t>(j) * m + e) * o, o, row + layout_.obs_offset(j));
-      std::copy_n(actions_.data() + (static_cast<size_t>(j) * m + e) * a, a,
-                  row + layout_.act_offset(j));
+      const size_t k = static_cast<size_t>(j) * m + e;
+      std::copy_n(obs + k * o, o, row + layout_.obs_offset(j));
+      std::copy_n(actions_.data() + k * a, a, row + layout_.act_offset(j));
+      row[layout_.frozen_offset(j)] = was_done != nullptr && was_done[k] ? 1.0f : 0.0f;
     }
   }
   env_->step(actions_.data());
@@ -67,6 +70,7 @@ void RolloutWorker::step(float* rows, bool exploring) {
   const float* rew = env_->rewards();
   const uint8_t* term = env_->terminal();
   const uint8_t* done = env_->episode_done();
+  const uint8_t* agent_done = env_->agent_done();
   const double* metrics = env_->metrics();
   const int n_metrics = static_cast<int>(env_->spec().metric_names.size());
   finished_.clear();
@@ -78,6 +82,8 @@ void RolloutWorker::step(float* rows, bool exploring) {
       row[layout_.reward_offset(j)] = r;
       mean_reward += r;
       std::copy_n(next + (static_cast<size_t>(j) * m + e) * o, o, row + layout_.next_obs_offset(j));
+      row[layout_.done_offset(j)] =
+          agent_done != nullptr && agent_done[static_cast<size_t>(j) * m + e] ? 1.0f : 0.0f;
     }
     row[layout_.terminal_offset()] = term[e] ? 1.0f : 0.0f;
     returns_[e] += mean_reward / n;

@@ -23,6 +23,10 @@ void BM_UpdateRound(benchmark::State& state, const char* algorithm) {
   for (auto& b : batches) {
     b.resize(static_cast<size_t>(algo->batch_size()) * kSpread.row_width());
     for (auto& v : b) v = static_cast<float>(rng.uniform(-1, 1));
+    for (int s = 0; s < algo->batch_size(); ++s) {  // flags 0: no per-agent ends
+      std::fill_n(b.begin() + s * kSpread.row_width() + kSpread.done_offset(),
+                  kSpread.row_width() - kSpread.done_offset(), 0.0f);
+    }
     ptrs.push_back(b.data());
   }
   for (auto _ : state) algo->update_round(ptrs.data());

@@ -120,7 +120,11 @@ void run_update(const UpdateArgs& a, const std::string& command) {
   for (auto& batch : batches) {
     batch.resize(static_cast<size_t>(a.batch) * layout.row_width());
     for (auto& v : batch) v = static_cast<float>(rng.uniform(-1, 1));
-    for (int s = 0; s < a.batch; ++s) batch[s * layout.row_width() + layout.terminal_offset()] = 0;
+    // Flags (done, frozen, terminal) 0: rows of a task without per-agent ends.
+    for (int s = 0; s < a.batch; ++s) {
+      std::fill_n(batch.begin() + s * layout.row_width() + layout.done_offset(),
+                  layout.row_width() - layout.done_offset(), 0.0f);
+    }
     ptrs.push_back(batch.data());
   }
   for (int i = 0; i < 3; ++i) algo->update_round(ptrs.data());  // warm-up

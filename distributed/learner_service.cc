@@ -159,8 +159,10 @@ void LearnerService::on_batch(const cimarl_msg_SampleBatch& msg) {
     reason = dds::DropReason::kOutOfRange;
   }
   if (reason != dds::DropReason::kNone) {
+    const std::string why = dds::block_size_detail(msg.transitions, ctx_.layout);
     drops_.count(reason, "topic cimarl/sample_batches, request " + std::to_string(msg.request_id) +
-                             " batch " + std::to_string(msg.batch_index));
+                             " batch " + std::to_string(msg.batch_index) +
+                             (why.empty() ? "" : ": " + why));
     return;
   }
   if (msg.learner_id != options_.learner_id || ready_count_ == slots_.size()) {

@@ -130,7 +130,9 @@ uint64_t ReplayService::compute_insert_budget() const {
 void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {
   const dds::DropReason reason = dds::validate(msg, ctx_.identity, ctx_.layout);
   if (reason != dds::DropReason::kNone) {
-    drops_.count(reason, "topic cimarl/transitions, worker " + std::to_string(msg.worker_id));
+    const std::string why = dds::block_size_detail(msg.transitions, ctx_.layout);
+    drops_.count(reason, "topic cimarl/transitions, worker " + std::to_string(msg.worker_id) +
+                             (why.empty() ? "" : ": " + why));
     return;
   }
   if (!sequences_.admits(msg.worker_id)) {

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "common/random_streams.h"
+#include "learner/agent_rows.h"
 #include "learner/maac.h"
 #include "learner/state_io.h"
 #include "nn/functions.h"
@@ -85,6 +86,7 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
     ag.target_y.resize(batch_);
     ag.target_y_in.resize(batch_);
     ag.grad_q.resize(batch_);
+    ag.active.resize(batch_);
     ag.actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
     ag.target_actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
     ag.critic_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
@@ -125,9 +127,11 @@ void ActorCritic::update_round(const float* const* batches) {
   refresh_metrics();
 }
 
-void ActorCritic::update_critic(Agent& ag, Critic& c, const float* target_y, double* loss) {
+void ActorCritic::update_critic(Agent& ag, Critic& c, const float* target_y, const float* mask,
+                                int n_active, double* loss) {
   critic_net_.forward(c.params.data(), ag.critic_input.data(), batch_, ag.critic_ws);
-  *loss = nn::mse_loss(ag.critic_ws.output().data(), target_y, batch_, ag.grad_q.data());
+  *loss = nn::masked_mse_loss(ag.critic_ws.output().data(), target_y, mask, n_active, batch_,
+                              ag.grad_q.data());
   std::fill(c.grad.begin(), c.grad.end(), 0.0f);
   critic_net_.backward(c.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.critic_ws,
                        c.grad.data(), nullptr);
@@ -142,6 +146,10 @@ void ActorCritic::update_agent(int i, const float* rows) {
   const bool central = scope_ == CriticScope::kCentralized;
   const nn::Mlp& actor = actors_.net();
   const nn::ConstMatMap batch(rows, w, batch_);
+  // Rows where this agent's own episode was already over take no part in its losses.
+  const int n_active = active_rows(rows, layout_, i, batch_, ag.active.data());
+  if (n_active == 0) return;  // nothing of this agent in the batch: no step
+  const float* mask = n_active < batch_ ? ag.active.data() : nullptr;
 
   // Critic inputs: (o, a) as stored and (o', a' from the target actors).
   const int first = central ? 0 : i, last = central ? n : i + 1;
@@ -157,14 +165,15 @@ void ActorCritic::update_agent(int i, const float* rows) {
     ag.next_input.block(action_row(j), 0, a, batch_) = ag.actions;
   }
 
-  // Targets: y = r + gamma * (1 - terminal) * Q'(o', a').
+  // Targets: y = r + gamma * (1 - terminal) * (1 - done_i) * Q'(o', a').
   const auto reward = batch.row(layout_.reward_offset(i));
   const auto terminal = batch.row(layout_.terminal_offset());
+  const auto done = batch.row(layout_.done_offset(i));
   const float* r_cur = curiosity_ ? curiosity_->reward(i) : nullptr;
   critic_net_.forward(ag.ex.target.data(), ag.next_input.data(), batch_, ag.target_critic_ws);
   const float* q_next = ag.target_critic_ws.output().data();
   for (int b = 0; b < batch_; ++b) {
-    const float bootstrap = gamma_ * (1.0f - terminal(b)) * q_next[b];
+    const float bootstrap = gamma_ * ((1.0f - terminal(b)) * (1.0f - done(b))) * q_next[b];
     ag.target_y[b] = reward(b) + bootstrap;
     if (r_cur != nullptr && !dual_critic_) ag.target_y[b] += r_cur[b];  // single-critic ablation
   }
@@ -172,11 +181,14 @@ void ActorCritic::update_agent(int i, const float* rows) {
     critic_net_.forward(ag.in.target.data(), ag.next_input.data(), batch_, ag.target_critic_ws);
     const float* q_in_next = ag.target_critic_ws.output().data();
     for (int b = 0; b < batch_; ++b) {
-      ag.target_y_in[b] = r_cur[b] + gamma_ * (1.0f - terminal(b)) * q_in_next[b];
+      ag.target_y_in[b] =
+          r_cur[b] + gamma_ * ((1.0f - terminal(b)) * (1.0f - done(b))) * q_in_next[b];
     }
   }
-  update_critic(ag, ag.ex, ag.target_y.data(), &ag.critic_loss);
-  if (dual_critic_) update_critic(ag, ag.in, ag.target_y_in.data(), &ag.critic_in_loss);
+  update_critic(ag, ag.ex, ag.target_y.data(), mask, n_active, &ag.critic_loss);
+  if (dual_critic_) {
+    update_critic(ag, ag.in, ag.target_y_in.data(), mask, n_active, &ag.critic_in_loss);
+  }
 
   // Actor: ascend Q_ex (+ beta * Q_in) with a_i a Gumbel-softmax sample of the current
   // actor and the other agents' actions from the batch.
@@ -213,6 +225,7 @@ void ActorCritic::update_agent(int i, const float* rows) {
   const float reg_scale = 2.0f * actor_reg_ / (static_cast<float>(batch_) * a);
   const nn::ConstMatMap logit_map(logits, a, batch_);
   ag.grad_logits += reg_scale * logit_map;
+  nn::mask_columns(ag.grad_logits.data(), a, batch_, mask, n_active);  // the mean over active rows
   actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, grad_clip_);
   ag.q_mean = q_sum / batch_;
   ag.actor_loss = -ag.q_mean + actor_reg_ * logit_map.squaredNorm() / (batch_ * a);

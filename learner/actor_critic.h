@@ -63,12 +63,15 @@ class ActorCritic final : public Algorithm {
     nn::Matrix critic_input, next_input, obs, actions, grad_input, grad_input2, grad_actions,
         grad_logits;
     std::vector<float> target_y, target_y_in, grad_q;
+    std::vector<float> active;  // 1 where this agent acted in the batch's row (agent_rows.h)
     nn::MlpWorkspace actor_ws, target_actor_ws, critic_ws, critic_in_ws, target_critic_ws;
     double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0, q_in_mean = 0;
   };
 
   void update_agent(int i, const float* rows);
-  void update_critic(Agent& a, Critic& c, const float* target_y, double* loss);
+  // mask: the rows that count (nullptr: all), n_active of them.
+  void update_critic(Agent& a, Critic& c, const float* target_y, const float* mask, int n_active,
+                     double* loss);
   // Row of agent j's action inside a critic input column.
   int action_row(int j) const;
   void refresh_metrics();

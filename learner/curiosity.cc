@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "learner/agent_rows.h"
 #include "learner/state_io.h"
 #include "nn/functions.h"
 
@@ -54,6 +55,7 @@ Curiosity::Curiosity(const config::CuriosityConfig& cfg, const TransitionLayout&
     for (int m = 0; m <= n; ++m) s.grads[m].resize(nets_[m].num_params());
     s.r_cur.resize(batch);
     s.weights.resize(batch);
+    s.active.resize(batch);
   }
   scaled_.resize(static_cast<size_t>(n + 1) * batch);
   raw_mean_.assign(n + 1, 0);
@@ -113,6 +115,10 @@ void Curiosity::compute_errors(int slot, const float* rows) {
     nn::column_l2_distance_mean_backward(s.predictor_ws.output().data(),
                                          s.target_ws.output().data(), e, out, batch_,
                                          s.grad_out.data());
+    if (m > 0) {  // an agent's own model learns only from the rows where that agent acted
+      const int n_active = active_rows(rows, layout_, m - 1, batch_, s.active.data());
+      nn::mask_columns(s.grad_out.data(), out, batch_, s.active.data(), n_active);
+    }
     std::fill(s.grads[m].begin(), s.grads[m].end(), 0.0f);
     net.backward(model.predictor.data(), x, s.grad_out.data(), s.predictor_ws, s.grads[m].data(),
                  nullptr);

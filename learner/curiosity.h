@@ -91,6 +91,7 @@ class Curiosity final : public IntrinsicReward {
     std::vector<float> errors;          // num_models x batch
     std::vector<nn::Params> grads;      // per model predictor gradient
     std::vector<float> r_cur, weights;  // batch each
+    std::vector<float> active;          // batch: the rows an individual model learns from
   };
 
   nn::Mlp net_for(int input_dim) const;

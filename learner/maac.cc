@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/random_streams.h"
+#include "learner/agent_rows.h"
 #include "learner/curiosity.h"
 #include "learner/state_io.h"
 #include "nn/functions.h"
@@ -434,6 +435,8 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
   target_ws_ = critic_.make_workspace(batch_);
   target_y_.assign(static_cast<size_t>(n) * batch_, 0.0f);
   grad_q_.assign(static_cast<size_t>(n) * batch_, 0.0f);
+  active_.assign(static_cast<size_t>(n) * batch_, 1.0f);
+  n_active_.assign(n, batch_);
 
   const nn::Mlp& actor = actors_.net();
   agents_.resize(n);
@@ -492,7 +495,9 @@ void Maac::critic_step(nn::Params& params, nn::Adam& adam, const float* y, doubl
   critic_.forward(params.data(), obs_ptr_.data(), act_ptr_.data(), b, ws, pool_.get());
   for (int i = 0; i < n; ++i) {
     const size_t off = static_cast<size_t>(i) * b;
-    agents_[i].*loss_of = nn::mse_loss(ws.q.col(i).data(), y + off, b, grad_q_.data() + off);
+    const float* mask = n_active_[i] < b ? active_.data() + off : nullptr;
+    agents_[i].*loss_of = nn::masked_mse_loss(ws.q.col(i).data(), y + off, mask, n_active_[i], b,
+                                              grad_q_.data() + off);
   }
   *attention_reg = kAttentionReg * critic_.attention_logit_penalty(ws);
   std::fill(critic_grad_.begin(), critic_grad_.end(), 0.0f);
@@ -528,6 +533,11 @@ void Maac::update_round(const float* const* batches) {
   const int w = layout_.row_width(), b = batch_;
   const nn::ConstMatMap rows(batches[0], w, b);
   const nn::Mlp& actor = actors_.net();
+  // Rows where agent i's own episode was already over take no part in its losses.
+  for (int i = 0; i < n; ++i) {
+    n_active_[i] =
+        active_rows(batches[0], layout_, i, b, active_.data() + static_cast<size_t>(i) * b);
+  }
 
   // Inputs, and next actions sampled from the target policies with their log-probabilities.
   pool_->run(n, [&](int j) {
@@ -551,11 +561,12 @@ void Maac::update_round(const float* const* batches) {
   const auto terminal = rows.row(layout_.terminal_offset());
   for (int i = 0; i < n; ++i) {
     const auto reward = rows.row(layout_.reward_offset(i));
+    const auto done = rows.row(layout_.done_offset(i));
     float* y = target_y_.data() + static_cast<size_t>(i) * b;
     // Ablation curiosity.dual_critic = false: one critic on r + r_cur.
     const float* r_cur = curiosity_ && !dual_critic_ ? curiosity_->reward(i) : nullptr;
     for (int c = 0; c < b; ++c) {
-      y[c] = reward(c) + gamma_ * (1.0f - terminal(c)) * target_ws_.q(c, i) -
+      y[c] = reward(c) + gamma_ * ((1.0f - terminal(c)) * (1.0f - done(c))) * target_ws_.q(c, i) -
              alpha_ * agents_[i].next_logp[c] + (r_cur != nullptr ? r_cur[c] : 0.0f);
     }
   }
@@ -566,8 +577,10 @@ void Maac::update_round(const float* const* batches) {
     for (int i = 0; i < n; ++i) {
       float* y = target_y_in_.data() + static_cast<size_t>(i) * b;
       const float* r_cur = curiosity_->reward(i);
-      for (int c = 0; c < b; ++c)
-        y[c] = r_cur[c] + gamma_ * (1.0f - terminal(c)) * target_ws_.q(c, i);
+      const auto done = rows.row(layout_.done_offset(i));
+      for (int c = 0; c < b; ++c) {
+        y[c] = r_cur[c] + gamma_ * ((1.0f - terminal(c)) * (1.0f - done(c))) * target_ws_.q(c, i);
+      }
     }
   }
   critic_step(critic_params_, critic_adam_, target_y_.data(), &Agent::critic_loss, &attention_reg_,
@@ -613,6 +626,10 @@ void Maac::update_round(const float* const* batches) {
       for (int k = 0; k < a; ++k) ent -= std::exp(z[k] - lse) * (z[k] - lse);
     }
     ag.entropy = ent / b;
+    if (n_active_[i] == 0) return;  // nothing of this agent in the batch: no step
+    nn::mask_columns(ag.grad_logits.data(), a, b,
+                     n_active_[i] < b ? active_.data() + static_cast<size_t>(i) * b : nullptr,
+                     n_active_[i]);
     actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, actor_clip_);
   });
 

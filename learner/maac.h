@@ -203,6 +203,8 @@ class Maac final : public Algorithm {
   nn::Adam critic_adam_;
   AttentionCritic::Workspace ws_, target_ws_;
   std::vector<float> target_y_, grad_q_;
+  std::vector<float> active_;  // n x batch: 1 where agent i acted in the row (agent_rows.h)
+  std::vector<int> n_active_;  // per agent
   std::vector<const float*> obs_ptr_, act_ptr_, next_obs_ptr_, next_act_ptr_, pol_act_ptr_;
   ActorSet actors_;
   std::vector<Agent> agents_;

@@ -121,6 +121,32 @@ float mse_loss(const float* pred, const float* target, int n, float* grad) {
   return loss;
 }
 
+float masked_mse_loss(const float* pred, const float* target, const float* mask, int n_active,
+                      int n, float* grad) {
+  if (mask == nullptr || n_active == n) return mse_loss(pred, target, n, grad);
+  if (n_active <= 0) {
+    if (grad != nullptr) std::fill_n(grad, n, 0.0f);
+    return 0.0f;
+  }
+  double sum = 0;
+  for (int b = 0; b < n; ++b) {
+    if (mask[b] != 0.0f) sum += static_cast<double>(pred[b] - target[b]) * (pred[b] - target[b]);
+  }
+  const float loss = static_cast<float>(sum / n_active);
+  if (grad != nullptr) {
+    const float scale = 2.0f / static_cast<float>(n_active);
+    for (int b = 0; b < n; ++b) grad[b] = mask[b] != 0.0f ? scale * (pred[b] - target[b]) : 0.0f;
+  }
+  return loss;
+}
+
+void mask_columns(float* grad, int rows, int batch, const float* mask, int n_active) {
+  if (mask == nullptr || n_active == batch) return;
+  const float scale = n_active > 0 ? static_cast<float>(batch) / static_cast<float>(n_active) : 0;
+  ArrayMap g(grad, rows, batch);
+  for (int b = 0; b < batch; ++b) g.col(b) *= mask[b] != 0.0f ? scale : 0.0f;
+}
+
 void column_l2_distance(const float* a, const float* c, int dim, int batch, float* e) {
   const ConstArrayMap am(a, dim, batch);
   const ConstArrayMap cm(c, dim, batch);

@@ -37,6 +37,19 @@ void softmax_backward(const float* y, const float* grad_y, int dim, int batch, f
 // writes dL/dpred into grad (if not null) and returns L.
 float mse_loss(const float* pred, const float* target, int n, float* grad);
 
+// The mean squared error over the values whose mask entry is 1 (mask: 0/1 per value,
+// n_active of them are 1): L = sum_b mask_b (pred_b - target_b)^2 / n_active, and dL/dpred
+// 2 (pred_b - target_b) / n_active where the mask is 1, 0 elsewhere. With mask == nullptr
+// (or n_active == n) it is mse_loss to the bit; with n_active == 0, L = 0 and grad = 0.
+float masked_mse_loss(const float* pred, const float* target, const float* mask, int n_active,
+                      int n, float* grad);
+
+// Turns a gradient of a mean over `batch` columns (rows x batch, column-major) into that of
+// the mean over the columns whose mask entry is 1: the others are set to 0, these scaled by
+// batch / n_active (all set to 0 when n_active == 0). Nothing changes when mask == nullptr
+// or n_active == batch.
+void mask_columns(float* grad, int rows, int batch, const float* mask, int n_active);
+
 // Per-sample L2 distance  e_b = ||a_b - c_b||_2  over columns of dim x batch;
 // writes e (batch). Used by RND: loss = mean_b e_b (paper eqs. 8, 9).
 void column_l2_distance(const float* a, const float* c, int dim, int batch, float* e);

@@ -56,7 +56,10 @@ void ReplayBuffer::gather(const int64_t* indices, int count, float* out) const {
 
 namespace {
 
-constexpr uint64_t kSnapshotMagic = 0x31505243414d4943ull;  // "CIMACRP1"
+// "CIMACRP2": rows of TransitionLayout::kRowFormat 2 (per-agent done and frozen columns).
+constexpr uint64_t kSnapshotMagic = 0x32505243414d4943ull;
+// "CIMACRP1": row format 1, written by builds before per-agent episode ends; refused by name.
+constexpr uint64_t kSnapshotMagicFormat1 = 0x31505243414d4943ull;
 
 struct SnapshotHeader {
   uint64_t magic;
@@ -107,11 +110,25 @@ ReplayBuffer::HeaderInfo ReplayBuffer::read_header(std::string_view bytes,
                              std::to_string(sizeof(h)) + ")");
   }
   std::memcpy(&h, bytes.data(), sizeof(h));
+  if (h.magic == kSnapshotMagicFormat1) {
+    throw std::runtime_error(
+        origin +
+        ": replay snapshot of row format 1 (written by a build before per-agent episode ends; "
+        "its rows have no done/frozen columns); this build reads row format " +
+        std::to_string(TransitionLayout::kRowFormat) + " only");
+  }
   if (h.magic != kSnapshotMagic) throw std::runtime_error(origin + ": not a replay snapshot");
   if (checksum_refused(h.header_crc, crc32c(&h, offsetof(SnapshotHeader, header_crc)))) {
     throw std::runtime_error(origin + ": replay snapshot header corrupted (checksum mismatch)");
   }
-  return {{h.n_agents, h.obs_dim, h.act_dim}, h.capacity, h.size, h.next, h.total_added, h.crc};
+  const TransitionLayout layout{h.n_agents, h.obs_dim, h.act_dim};
+  if (h.n_agents <= 0 || h.obs_dim <= 0 || h.act_dim <= 0 || h.width != layout.row_width()) {
+    throw std::runtime_error(origin + ": replay snapshot header invalid (agents " +
+                             std::to_string(h.n_agents) + ", obs " + std::to_string(h.obs_dim) +
+                             ", act " + std::to_string(h.act_dim) + ", row width " +
+                             std::to_string(h.width) + ")");
+  }
+  return {layout, h.capacity, h.size, h.next, h.total_added, h.crc};
 }
 
 void ReplayBuffer::restore(std::string_view bytes, const std::string& origin) {

@@ -67,6 +67,10 @@ class VectorEnv {
   // Per env: the episode ended this step (terminal or time limit).
   virtual const uint8_t* episode_done() const = 0;
   virtual const double* metrics() const = 0;  // [env][metric]
+  // Per agent and env ([agent][env]): 1 once the agent's own episode is over (it reached its
+  // goal or collided at this step or earlier), 0 while it acts; 0 again after its env resets.
+  // nullptr: the scenario has no per-agent ends (the particle tasks).
+  virtual const uint8_t* agent_done() const { return nullptr; }
   // Steps taken in the current episode of each env.
   virtual const int32_t* episode_step() const = 0;
 

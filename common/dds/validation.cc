@@ -86,13 +86,16 @@ bool same_shape(const cimarl_msg_TransitionBlock& b, const TransitionLayout& lay
          b.act_dim == static_cast<uint32_t>(layout.act_dim);
 }
 
-// Every row's terminal entry exactly 0 or 1 (a block that passed validate_block).
-bool terminals_are_flags(const cimarl_msg_TransitionBlock& b, const TransitionLayout& layout) {
+// Every row's done, frozen and terminal entries exactly 0 or 1 (a block that passed
+// validate_block): they are the row's last 2 N + 1 floats.
+bool flags_are_flags(const cimarl_msg_TransitionBlock& b, const TransitionLayout& layout) {
   const size_t width = static_cast<size_t>(layout.row_width());
-  const size_t terminal = static_cast<size_t>(layout.terminal_offset());
+  const size_t first = static_cast<size_t>(layout.done_offset());
   for (size_t i = 0; i < b.count; ++i) {
-    const float t = b.rows._buffer[i * width + terminal];
-    if (t != 0.0f && t != 1.0f) return false;
+    const float* row = b.rows._buffer + i * width;
+    for (size_t k = first; k < width; ++k) {
+      if (row[k] != 0.0f && row[k] != 1.0f) return false;
+    }
   }
   return true;
 }
@@ -122,6 +125,19 @@ DropReason validate_block(const cimarl_msg_TransitionBlock& b, const TransitionL
   return DropReason::kNone;
 }
 
+std::string block_size_detail(const cimarl_msg_TransitionBlock& b,
+                              const TransitionLayout& expected) {
+  if (!same_shape(b, expected) || b.count == 0) return "";
+  if (b.rows._length == static_cast<uint64_t>(b.count) * expected.legacy_row_width()) {
+    return "rows of " + std::to_string(expected.legacy_row_width()) +
+           " floats: row format 1, from a build before per-agent episode ends; this build's "
+           "rows (format " +
+           std::to_string(TransitionLayout::kRowFormat) + ") have " +
+           std::to_string(expected.row_width());
+  }
+  return "";
+}
+
 DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
                     const TransitionLayout& expected) {
   if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
@@ -136,7 +152,7 @@ DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& se
       msg.policy_version >= kMaxCount) {
     return DropReason::kOutOfRange;
   }
-  if (!actions_in_range(b, expected) || !terminals_are_flags(b, expected)) {
+  if (!actions_in_range(b, expected) || !flags_are_flags(b, expected)) {
     return DropReason::kOutOfRange;
   }
   return DropReason::kNone;
@@ -163,9 +179,8 @@ DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
   if (const DropReason r = validate_block(msg.transitions, expected); r != DropReason::kNone) {
     return r;
   }
-  // The learner uses the rows as they came: a terminal entry must be a flag.
-  return terminals_are_flags(msg.transitions, expected) ? DropReason::kNone
-                                                        : DropReason::kOutOfRange;
+  // The learner uses the rows as they came: done, frozen and terminal entries must be flags.
+  return flags_are_flags(msg.transitions, expected) ? DropReason::kNone : DropReason::kOutOfRange;
 }
 
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,

@@ -75,14 +75,20 @@ DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIde
 DropReason validate_block(const cimarl_msg_TransitionBlock& block,
                           const TransitionLayout& expected);
 
+// For a block refused as kBadSize: "rows of W' floats: row format 1, from a build before
+// per-agent episode ends; ..." when its rows have the width of the older row format, else "".
+std::string block_size_detail(const cimarl_msg_TransitionBlock& block,
+                              const TransitionLayout& expected);
+
 // validate_block, and the values in range: at least one transition, every row's actions in
-// [0, 1] and terminal entry 0 or 1, a worker id within streams::kMaxWorkerId (65,535),
-// sequence number and policy version below kMaxCount.
+// [0, 1] and done, frozen and terminal entries 0 or 1, a worker id within streams::kMaxWorkerId
+// (65,535), sequence number and policy version below kMaxCount.
 DropReason validate(const cimarl_msg_TransitionBatch& msg, const RunIdentity& self,
                     const TransitionLayout& expected);
 // Positive sizes, within kMaxRequestBatchSize and kMaxRequestBatches.
 DropReason validate(const cimarl_msg_SampleRequest& msg, const RunIdentity& self);
-// validate_block, and every row's terminal entry 0 or 1 (the learner uses the rows as they are).
+// validate_block, and every row's done, frozen and terminal entries 0 or 1 (the learner uses the
+// rows as they are).
 DropReason validate(const cimarl_msg_SampleBatch& msg, const RunIdentity& self,
                     const TransitionLayout& expected);
 // And exactly `batch_size` transitions (what the learner asked for).

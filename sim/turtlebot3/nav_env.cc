@@ -47,6 +47,7 @@ NavEnv::NavEnv(const EnvOptions& options)
   rewards_.assign(kRobots * m, 0.0f);
   terminal_.assign(m, 0);
   episode_done_.assign(m, 0);
+  agent_done_.assign(kRobots * m, 0);
   metrics_.assign(m * spec_.metric_names.size(), 0.0);
   episode_step_.assign(m, 0);
   slice_begin_ = pool_.slice_bounds(options.num_envs);
@@ -82,6 +83,7 @@ void NavEnv::set_state(int env, const Pose2 poses[kRobots], const double goals[k
     a.reached_step[k] = kEpisodeLength;
     a.last_v[k] = 0.0;
     a.last_w[k] = 0.0;
+    agent_done_[k * envs_.size() + i] = 0;
   }
   observe(env);
   episode_step_[i] = 0;
@@ -162,8 +164,15 @@ void NavEnv::step_env(int env, const float* actions) {
   }
   bool any_moving = false;
   for (int r = 0; r < kRobots; ++r) {
-    a.outcome[static_cast<size_t>(r)] = next[r];
-    any_moving = any_moving || next[r] == Outcome::kMoving;
+    const size_t k = static_cast<size_t>(r);
+    a.outcome[k] = next[r];
+    const bool moving = next[r] == Outcome::kMoving;
+    any_moving = any_moving || moving;
+    agent_done_[k * m + i] = moving ? 0 : 1;
+    if (!moving) {  // stopped from this step on: the observation shows no command
+      a.last_v[k] = 0.0;
+      a.last_w[k] = 0.0;
+    }
   }
   observe(env);
   terminal_[i] = any_moving ? 0 : 1;

@@ -7,7 +7,9 @@
 // reaching its goal (centre within 0.2 m) gives +10 and freezes it. A collision wins
 // over reaching on the same step. Both robots of a colliding pair collide, unless one
 // was frozen already (it keeps its earlier outcome). An episode ends after 500 control
-// steps, or earlier when no robot moves (terminal). Metrics: see nav_spec.h.
+// steps, or earlier when no robot moves (terminal). A frozen robot's own episode is over
+// (agent_done) and from its event's step on its observation shows a command of (0, 0).
+// Metrics: see nav_spec.h.
 #pragma once
 
 #include <array>
@@ -41,6 +43,7 @@ class NavEnv final : public VectorEnv {
   const uint8_t* terminal() const override { return terminal_.data(); }
   const uint8_t* episode_done() const override { return episode_done_.data(); }
   const double* metrics() const override { return metrics_.data(); }
+  const uint8_t* agent_done() const override { return agent_done_.data(); }
   const int32_t* episode_step() const override { return episode_step_.data(); }
   // Four words of xoshiro256** state per env.
   int rng_words_per_env() const override { return 4; }
@@ -72,6 +75,7 @@ class NavEnv final : public VectorEnv {
   std::vector<float> observations_;
   std::vector<float> rewards_;
   std::vector<uint8_t> terminal_, episode_done_;
+  std::vector<uint8_t> agent_done_;  // [robot][env]
   std::vector<double> metrics_;
   std::vector<int32_t> episode_step_;
   std::vector<int> slice_begin_;  // slice s is [slice_begin_[s], slice_begin_[s + 1])

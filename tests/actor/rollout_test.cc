@@ -1,6 +1,7 @@
 // RolloutWorker: acting on several threads gives the same transitions as on one.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <vector>
 
@@ -49,6 +50,71 @@ TEST(RolloutWorkerThreads, MoreThreadsThanEnvsAndBadCounts) {
   EXPECT_EQ(rollout_rows(ActionMode::kGumbelSoftmax, 2, 1, 5),
             rollout_rows(ActionMode::kGumbelSoftmax, 2, 4, 5));
   EXPECT_THROW(rollout_rows(ActionMode::kGumbelSoftmax, 2, 0, 1), std::invalid_argument);
+}
+
+// The per-agent flags of TurtleBot3 rows (common/transition.h): done_i from the event's row
+// on, frozen_i from the row after it, a frozen robot's next observation shows no command, and
+// a new episode starts with every flag 0. Particle rows carry none.
+TEST(RolloutWorkerFlags, RowsCarryEachRobotsOwnEpisodeEnd) {
+  sim::EnvOptions eo;
+  eo.scenario = "turtlebot3_nav";
+  eo.num_envs = 4;
+  eo.seed = 3;
+  auto env = sim::make_env(eo);
+  const sim::EnvSpec spec = env->spec();
+  RolloutWorker worker(std::move(env),
+                       PolicyShape{spec.n_agents, spec.obs_dim, spec.act_dim, 16, 1}, 1.0f,
+                       Rng::derive(3, 7), 1);
+  Rng init(4);
+  worker.policy().init(init);
+  const TransitionLayout& l = worker.layout();
+  const size_t width = l.row_width();
+  std::vector<float> rows(4 * width), previous(4 * width, 0.0f);
+  std::vector<bool> starts(4, true);
+  int events = 0, frozen_rows = 0;
+  for (int s = 0; s < 600; ++s) {
+    worker.step(rows.data());
+    for (int e = 0; e < 4; ++e) {
+      const float* row = rows.data() + e * width;
+      const float* before = previous.data() + e * width;
+      for (int j = 0; j < l.n_agents; ++j) {
+        const float done = row[l.done_offset(j)], frozen = row[l.frozen_offset(j)];
+        const float last_done = starts[e] ? 0.0f : before[l.done_offset(j)];
+        ASSERT_EQ(frozen, last_done) << "step " << s << " env " << e << " robot " << j;
+        if (frozen == 1.0f) {
+          ASSERT_EQ(done, 1.0f);
+          ASSERT_EQ(row[l.reward_offset(j)], 0.0f);
+          ++frozen_rows;
+        }
+        if (done == 1.0f && frozen == 0.0f) {  // the event's row
+          ASSERT_EQ(std::abs(row[l.reward_offset(j)]), 10.0f);
+          ++events;
+        }
+        if (done == 1.0f) {  // stopped: the next observation shows no command
+          ASSERT_EQ(row[l.next_obs_offset(j) + spec.obs_dim - 2], 0.0f);
+          ASSERT_EQ(row[l.next_obs_offset(j) + spec.obs_dim - 1], 0.0f);
+        }
+      }
+      starts[e] = false;
+    }
+    for (const EpisodeResult& r : worker.finished()) starts[r.env] = true;
+    previous = rows;
+  }
+  EXPECT_GT(events, 5);
+  EXPECT_GT(frozen_rows, 5);
+}
+
+TEST(RolloutWorkerFlags, ParticleRowsCarryNoAgentEnds) {
+  const std::vector<float> rows = rollout_rows(ActionMode::kGumbelSoftmax, 3, 1, 30);
+  sim::EnvOptions eo;
+  eo.scenario = "sparse_spread";
+  const sim::EnvSpec spec = sim::scenario_spec(eo);
+  const TransitionLayout l{spec.n_agents, spec.obs_dim, spec.act_dim};
+  for (size_t t = 0; t < rows.size() / l.row_width(); ++t) {
+    for (int k = l.done_offset(); k < l.terminal_offset(); ++k) {
+      ASSERT_EQ(rows[t * l.row_width() + k], 0.0f);
+    }
+  }
 }
 
 TEST(PolicySetAct, RefusesBatchesOutsideItsWorkspace) {

@@ -76,6 +76,21 @@ TEST(DdsValidation, BadSizesDropped) {
   EXPECT_EQ(validate(k.msg, kSelf, kShape), DropReason::kBadSize);
 }
 
+// Rows of the row format before per-agent episode ends (2 N floats shorter) are refused as
+// bad_size, and the drop's detail names them for what they are.
+TEST(DdsValidation, RowsOfTheOlderFormatAreRefusedAndNamed) {
+  std::vector<float> old_rows(5 * kShape.legacy_row_width(), 0.0f);
+  BatchFixture f;
+  f.msg.transitions.rows._buffer = old_rows.data();
+  f.msg.transitions.rows._length = static_cast<uint32_t>(old_rows.size());
+  EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kBadSize);
+  const std::string detail = block_size_detail(f.msg.transitions, kShape);
+  EXPECT_NE(detail.find("row format 1"), std::string::npos) << detail;
+  BatchFixture g;  // a short row of another width is not called the older format
+  g.msg.transitions.rows._length -= 1;
+  EXPECT_EQ(block_size_detail(g.msg.transitions, kShape), "");
+}
+
 TEST(DdsValidation, NonFiniteDropped) {
   BatchFixture f;
   *f.entry(1, kShape.next_obs_offset(1) + 3) = std::numeric_limits<float>::quiet_NaN();
@@ -138,6 +153,18 @@ TEST(DdsValidation, TransitionValuesOutOfRangeDropped) {
     BatchFixture f;
     *f.entry(4, kShape.terminal_offset()) = bad;
     EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange) << bad;
+  }
+  // Every agent's done and frozen entries are flags too (row format 2, common/transition.h).
+  for (const int offset : {kShape.done_offset(0), kShape.done_offset(1), kShape.frozen_offset(0),
+                           kShape.frozen_offset(1)}) {
+    BatchFixture ok;
+    *ok.entry(2, offset) = 1.0f;
+    EXPECT_EQ(validate(ok.msg, kSelf, kShape), DropReason::kNone) << offset;
+    for (const float bad : {0.5f, -1.0f, 2.0f}) {
+      BatchFixture f;
+      *f.entry(2, offset) = bad;
+      EXPECT_EQ(validate(f.msg, kSelf, kShape), DropReason::kOutOfRange) << offset << " " << bad;
+    }
   }
   {  // an action-sized value in the rewards or observations is not an action
     BatchFixture f;

@@ -1,4 +1,5 @@
 #include "learner/actor_critic.h"
+#include "tests/support/transition_rows.h"
 
 #include <gtest/gtest.h>
 
@@ -23,6 +24,7 @@ std::vector<float> batch(int size, Rng& rng) {
     for (int k = 0; k < kLayout.row_width(); ++k) r[k] = static_cast<float>(rng.uniform(-1, 1));
     r[kLayout.terminal_offset()] = 0.0f;
   }
+  test_support::clear_agent_flags(kLayout, rows.data(), static_cast<size_t>(size));
   return rows;
 }
 

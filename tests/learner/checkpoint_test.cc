@@ -6,6 +6,7 @@
 
 #include "common/files.h"
 #include "learner/algorithm.h"
+#include "tests/support/transition_rows.h"
 
 namespace cimarl {
 namespace {
@@ -26,6 +27,7 @@ std::vector<std::vector<float>> batches_for(const Algorithm& algo, Rng& rng) {
   for (auto& b : out) {
     b.resize(static_cast<size_t>(algo.batch_size()) * kLayout.row_width());
     for (auto& v : b) v = static_cast<float>(rng.uniform(-1, 1));
+    test_support::clear_agent_flags(kLayout, b.data(), static_cast<size_t>(algo.batch_size()));
   }
   return out;
 }

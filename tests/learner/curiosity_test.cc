@@ -1,4 +1,5 @@
 #include "learner/curiosity.h"
+#include "tests/support/transition_rows.h"
 
 #include <algorithm>
 #include <cmath>
@@ -43,6 +44,7 @@ TEST(Gcam, LargeErrorsDoNotOverflow) {
 std::vector<float> random_batch(const TransitionLayout& l, int batch, Rng& rng, float shift) {
   std::vector<float> rows(static_cast<size_t>(batch) * l.row_width());
   for (auto& v : rows) v = static_cast<float>(rng.normal()) + shift;
+  test_support::clear_agent_flags(l, rows.data(), static_cast<size_t>(batch));
   return rows;
 }
 

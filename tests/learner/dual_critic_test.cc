@@ -13,6 +13,7 @@
 #include "learner/actor_critic.h"
 #include "learner/intrinsic_reward.h"
 #include "learner/maac.h"
+#include "tests/support/transition_rows.h"
 
 namespace cimarl {
 namespace {
@@ -45,6 +46,7 @@ std::vector<float> rows(Rng& rng, float reward, float terminal) {
     }
     row[kLayout.terminal_offset()] = terminal;
   }
+  test_support::clear_agent_flags(kLayout, r.data(), static_cast<size_t>(kBatch));
   return r;
 }
 

@@ -14,6 +14,7 @@
 #include "learner/evaluate.h"
 #include "learner/trainer.h"
 #include "nn/functions.h"
+#include "tests/support/transition_rows.h"
 
 namespace cimarl {
 namespace {
@@ -440,6 +441,7 @@ std::vector<float> batch(int size, Rng& rng, float reward = NAN) {
     }
     r[kLayout.terminal_offset()] = 0.0f;
   }
+  test_support::clear_agent_flags(kLayout, rows.data(), static_cast<size_t>(size));
   return rows;
 }
 

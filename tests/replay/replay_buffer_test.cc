@@ -15,7 +15,7 @@
 namespace cimarl {
 namespace {
 
-const TransitionLayout kLayout{2, 3, 5};  // row width 2*3 + 2*5 + 2 + 2*3 + 1 = 25
+const TransitionLayout kLayout{2, 3, 5};  // row width 2*3 + 2*5 + 2 + 2*3 + 2 + 2 + 1 = 29
 
 std::vector<float> rows_from(int first, int count) {
   std::vector<float> rows(static_cast<size_t>(count) * kLayout.row_width());
@@ -27,13 +27,36 @@ std::vector<float> rows_from(int first, int count) {
 }
 
 TEST(TransitionLayout, OffsetsFollowTheDocumentedOrder) {
-  EXPECT_EQ(kLayout.row_width(), 25);
+  EXPECT_EQ(kLayout.row_width(), 29);
   EXPECT_EQ(kLayout.obs_offset(1), 3);
   EXPECT_EQ(kLayout.act_offset(0), 6);
   EXPECT_EQ(kLayout.act_offset(1), 11);
   EXPECT_EQ(kLayout.reward_offset(1), 17);
   EXPECT_EQ(kLayout.next_obs_offset(0), 18);
-  EXPECT_EQ(kLayout.terminal_offset(), 24);
+  EXPECT_EQ(kLayout.done_offset(0), 24);
+  EXPECT_EQ(kLayout.done_offset(1), 25);
+  EXPECT_EQ(kLayout.frozen_offset(0), 26);
+  EXPECT_EQ(kLayout.frozen_offset(1), 27);
+  EXPECT_EQ(kLayout.terminal_offset(), 28);
+  EXPECT_EQ(kLayout.legacy_row_width(), 25);  // format 1: no done/frozen
+}
+
+// A snapshot of the row format before per-agent episode ends is refused by name, not read as
+// rows of another width.
+TEST(ReplayBuffer, SnapshotOfTheOlderRowFormatIsRefusedByName) {
+  ReplayBuffer rb(kLayout, 10);
+  rb.add(rows_from(1, 3).data(), 3);
+  std::string bytes = rb.serialize();
+  bytes[7] = '1';  // the magic of format 1, "CIMACRP1"
+  ReplayBuffer back(kLayout, 10);
+  try {
+    back.restore(bytes, "old.snapshot");
+    FAIL() << "restored a format-1 snapshot";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("old.snapshot: replay snapshot of row format 1"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ReplayBuffer, WrapsAroundKeepingTheNewest) {

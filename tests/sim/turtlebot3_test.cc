@@ -347,6 +347,32 @@ TEST_P(Events, FrozenRobotsHoldWhileOthersMove) {
   EXPECT_EQ(env.episode_done()[0], 0);
 }
 
+// A robot's own episode ends on its event's step: agent_done from that step on, and its
+// observation shows a command of (0, 0) from that step on (the others' the command they took).
+TEST_P(Events, ARobotsOwnEpisodeEndsOnItsEventsStep) {
+  NavEnv env(options(1, 1, GetParam()));
+  const Pose2 poses[kRobots] = {{0.0, 0.0, 0.0}, kParked[1], kParked[2]};
+  const double goals[kRobots][2] = {{0.22, 0.0}, {-1.5, 1.5}, {0.0, -1.5}};
+  env.set_state(0, poses, goals);
+  for (int r = 0; r < kRobots; ++r) EXPECT_EQ(env.agent_done()[r], 0);
+  const auto straight = actions_for(1, {kStraight, kStraight, kStraight});
+  env.step(straight.data());  // robot 0: 0.03 m on, 0.19 m from its goal
+  ASSERT_EQ(env.outcome(0, 0), Outcome::kReached);
+  EXPECT_EQ(env.agent_done()[0], 1);
+  EXPECT_EQ(env.agent_done()[1], 0);
+  EXPECT_EQ(env.agent_done()[2], 0);
+  const float* obs = env.observations();
+  EXPECT_EQ(obs[0 * kObsDim + kBeams + 3], 0.0f);  // robot 0: stopped, no command
+  EXPECT_EQ(obs[0 * kObsDim + kBeams + 4], 0.0f);
+  EXPECT_NEAR(obs[1 * kObsDim + kBeams + 3], 0.15f, 1e-6);  // robot 1 still drives
+  env.step(straight.data());
+  EXPECT_EQ(env.agent_done()[0], 1);  // stays over until the env resets
+  EXPECT_EQ(env.observations()[0 * kObsDim + kBeams + 3], 0.0f);
+  const Pose2 reset_poses[kRobots] = {kParked[0], kParked[1], kParked[2]};
+  env.set_state(0, reset_poses, kFarGoals);
+  EXPECT_EQ(env.agent_done()[0], 0);
+}
+
 INSTANTIATE_TEST_SUITE_P(Fidelities, Events, ::testing::Values("planar", "dynamic"));
 
 TEST(Episode, EndsAtTheTimeLimitWithoutTerminal) {

@@ -13,7 +13,17 @@ namespace cimarl::test_support {
 
 struct RowValues {
   float obs = 0, action = 0, reward = 0, next_obs = 0, terminal = 0;
+  float done = 0, frozen = 0;  // every agent's
 };
+
+// Sets every agent's done and frozen entries of `count` rows to 0 (rows filled with noise by
+// a test become rows of a task without per-agent ends).
+inline void clear_agent_flags(const TransitionLayout& layout, float* rows, size_t count) {
+  const size_t width = static_cast<size_t>(layout.row_width());
+  for (size_t t = 0; t < count; ++t) {
+    std::fill_n(rows + t * width + layout.done_offset(), 2 * layout.n_agents, 0.0f);
+  }
+}
 
 // `count` rows, each with every entry of a part set to that part's value.
 inline std::vector<float> filled_rows(const TransitionLayout& layout, uint32_t count,
@@ -26,6 +36,8 @@ inline std::vector<float> filled_rows(const TransitionLayout& layout, uint32_t c
     std::fill_n(row + layout.act_offset(), layout.joint_act_dim(), v.action);
     std::fill_n(row + layout.reward_offset(), layout.n_agents, v.reward);
     std::fill_n(row + layout.next_obs_offset(), layout.joint_obs_dim(), v.next_obs);
+    std::fill_n(row + layout.done_offset(), layout.n_agents, v.done);
+    std::fill_n(row + layout.frozen_offset(), layout.n_agents, v.frozen);
     row[layout.terminal_offset()] = v.terminal;
   }
   return rows;
