@@ -53,7 +53,11 @@ void RolloutWorker::step(float* rows, bool exploring) {
   const int n = layout_.n_agents, o = layout_.obs_dim, a = layout_.act_dim;
   const int w = layout_.row_width();
   const float* obs = env_->observations();
-  policy_.act(obs, m, exploring, temperature_, rng_, actions_.data(), pool_.get());
+  if (controller_) {
+    controller_(obs, m, actions_.data());
+  } else {
+    policy_.act(obs, m, exploring, temperature_, rng_, actions_.data(), pool_.get());
+  }
   // An agent whose own episode was over before this step is frozen in it.
   const uint8_t* was_done = env_->agent_done();
   for (int e = 0; e < m; ++e) {

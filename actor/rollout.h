@@ -5,12 +5,14 @@
 
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "common/random.h"
 #include "common/thread_pool.h"
 #include "common/transition.h"
 #include "nn/policy.h"
+#include "sim/controllers.h"
 #include "sim/env.h"
 
 namespace cimarl {
@@ -46,6 +48,9 @@ class RolloutWorker {
 
   // Replaces the actors' parameters (same shapes) and their version.
   void set_policy(const nn::Params& block, uint64_t version);
+  // Acts with `controller` instead of the actors from the next step on (evaluation of a
+  // hand-written controller, sim/controllers.h); an empty function returns to the actors.
+  void set_controller(sim::ControllerFn controller) { controller_ = std::move(controller); }
 
   // Steps every env once; writes num_envs() rows into `rows` (row_width() floats each).
   // exploring: Gumbel-softmax samples; otherwise softmax(logits) (evaluation).
@@ -72,6 +77,7 @@ class RolloutWorker {
   std::unique_ptr<sim::VectorEnv> env_;
   TransitionLayout layout_;
   PolicySet policy_;
+  sim::ControllerFn controller_;
   std::unique_ptr<ThreadPool> pool_;  // null with one thread
   float temperature_;
   Rng rng_;

@@ -38,6 +38,7 @@ struct EvalArgs {
   int64_t seed = 12345;
   bool json = false;
   bool untrained = false;
+  std::string controller;
 };
 
 std::string default_run_dir(const config::ExperimentConfig& cfg) {
@@ -133,10 +134,15 @@ void run_eval(const EvalArgs& a, CommandContext& ctx) {
   // --untrained: the networks as the run started them (the config's seed, nothing loaded),
   // the baseline a trained policy is compared with on the same test episodes.
   auto algorithm = make_algorithm(cfg, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
-  if (!a.untrained) algorithm->load(ckpt.learner());
-  const EvalResult r =
-      evaluate(cfg, algorithm->policy().block(), a.episodes, static_cast<uint64_t>(a.seed));
-  if (a.untrained) {
+  if (!a.untrained && a.controller.empty()) algorithm->load(ckpt.learner());
+  const sim::ControllerFn controller =
+      a.controller.empty() ? sim::ControllerFn{} : sim::make_controller(a.controller, spec);
+  const EvalResult r = evaluate(cfg, algorithm->policy().block(), a.episodes,
+                                static_cast<uint64_t>(a.seed), {}, controller, a.controller);
+  if (!a.controller.empty()) {
+    std::printf("controller %s on %s (the test episodes of %s; no policy)\n", a.controller.c_str(),
+                cfg.scenario().c_str(), used.c_str());
+  } else if (a.untrained) {
     std::printf("untrained policy of %s (%s on %s, seed %llu, initial weights)\n", used.c_str(),
                 cfg.algorithm().c_str(), cfg.scenario().c_str(),
                 static_cast<unsigned long long>(cfg.seed()));
@@ -187,6 +193,10 @@ void register_train_commands(CLI::App& app, CommandContext& ctx) {
   eval->add_flag("--untrained", eargs->untrained,
                  "Evaluate the run's initial policy instead (the checkpoint's config and seed, "
                  "no weights loaded): the baseline for the same test episodes");
+  eval->add_option("--controller", eargs->controller,
+                   "Evaluate a hand-written controller of the scenario instead of a policy, on "
+                   "the same test episodes (turtlebot3_nav: heading)")
+      ->excludes("--untrained");
   eval->callback([eargs, &ctx] { run_eval(*eargs, ctx); });
 }
 

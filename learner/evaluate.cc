@@ -35,7 +35,8 @@ const MetricStat* EvalResult::metric(const std::string& name) const {
 }
 
 EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& policy_block,
-                    int episodes, uint64_t seed, const sim::MakeEnvFn& make_env) {
+                    int episodes, uint64_t seed, const sim::MakeEnvFn& make_env,
+                    const sim::ControllerFn& controller, const std::string& controller_name) {
   if (episodes <= 0) throw std::invalid_argument("--episodes must be > 0");
   sim::EnvOptions eo = sim::env_options(cfg);
   eo.threads = 1;
@@ -51,6 +52,7 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
   RolloutWorker worker(std::move(env), ps, cfg.train().gumbel_temperature(),
                        Rng::derive(seed, kEvalStreamBase - 1));
   worker.set_policy(policy_block, 0);
+  worker.set_controller(controller);
   const int m = worker.num_envs();
   std::vector<float> rows(static_cast<size_t>(m) * worker.layout().row_width());
   // Episodes are numbered in the order they start: all envs start at step 0 (envs in
@@ -76,7 +78,7 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
   }
   EvalResult r;
   r.scenario = cfg.scenario();
-  r.algorithm = cfg.algorithm();
+  r.algorithm = controller ? "controller:" + controller_name : cfg.algorithm();
   r.episodes = episodes;
   std::vector<double> values(static_cast<size_t>(episodes));
   for (size_t k = 0; k < n_metrics; ++k) {

@@ -9,6 +9,7 @@
 #include "common/proto/config.pb.h"
 #include "common/random_streams.h"
 #include "nn/mlp.h"
+#include "sim/controllers.h"
 #include "sim/env.h"
 
 namespace cimarl {
@@ -42,8 +43,12 @@ struct EvalResult {
 // `episodes` to start (by step, then env index), not the first to end, so that short
 // episodes are not favoured where episodes end at different steps. `make_env`: empty
 // means sim::make_env.
+// With `controller` set, it acts instead of the policy (policy_block is then not read) on the
+// same episodes; the result's algorithm is "controller:<controller_name>".
 EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& policy_block,
-                    int episodes, uint64_t seed, const sim::MakeEnvFn& make_env = {});
+                    int episodes, uint64_t seed, const sim::MakeEnvFn& make_env = {},
+                    const sim::ControllerFn& controller = {},
+                    const std::string& controller_name = "");
 
 // One JSON object with keys scenario, algorithm, episodes, then M_mean and M_std for each
 // metric M of the scenario (coverage_mean, coverage_std, distance_mean, distance_std for

@@ -21,6 +21,7 @@ target_include_directories(cimarl_sim_tb3 SYSTEM PRIVATE ${dart_includes})
 
 cimarl_library(cimarl_sim
   make_env.cc
+  controllers.cc
   particle/world_state.cc
   particle/physics.cc
   particle/scenario_registry.cc

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "sim/controllers.h"
 #include "sim/env.h"
 #include "sim/turtlebot3/nav_env.h"
 #include "sim/turtlebot3/nav_spec.h"
@@ -404,21 +405,11 @@ TEST(Episode, SteeringOnTheObservedHeadingErrorReachesMostGoals) {
   NavEnv env(options(kEnvs, 11));
   env.reset_all();
   std::vector<float> actions(static_cast<size_t>(kRobots * kEnvs * kActionDim));
+  const ControllerFn heading = make_controller("heading", env.spec());
   double reached = 0, collided = 0;
   int episodes = 0;
   while (episodes < 4 * kEnvs) {
-    const float* obs = env.observations();
-    std::fill(actions.begin(), actions.end(), 0.0f);
-    for (int i = 0; i < kRobots * kEnvs; ++i) {
-      const float* o = obs + static_cast<size_t>(i) * kObsDim;
-      const double error = std::atan2(o[kBeams + 1], o[kBeams + 2]);
-      const int choice = error > 0.3     ? 4
-                         : error > 0.08  ? 3
-                         : error < -0.3  ? 0
-                         : error < -0.08 ? 1
-                                         : 2;
-      actions[static_cast<size_t>(i) * kActionDim + choice] = 1.0f;
-    }
+    heading(env.observations(), kEnvs, actions.data());
     env.step(actions.data());
     for (int e = 0; e < kEnvs; ++e) {
       if (!env.episode_done()[e]) continue;
