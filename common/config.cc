@@ -173,6 +173,12 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
           t.eval_every_episodes(), "must be >= 0 (0: no evaluation during training)");
   require(t.eval_during_episodes() > 0, origin, "train.eval_during_episodes",
           t.eval_during_episodes(), "must be > 0");
+  require(t.eval2_every_episodes() >= 0, origin, "train.eval2_every_episodes",
+          t.eval2_every_episodes(), "must be >= 0 (0: no second evaluation schedule)");
+  require(t.eval2_episodes() > 0, origin, "train.eval2_episodes", t.eval2_episodes(),
+          "must be > 0");
+  require(t.eval2_seed() >= -1, origin, "train.eval2_seed", t.eval2_seed(),
+          "must be >= 0, or -1 for the run's periodic-evaluation seed");
   require(t.steps_per_update() > 0, origin, "train.steps_per_update", t.steps_per_update(),
           "must be > 0");
   require(t.gamma() >= 0 && t.gamma() <= 1, origin, "train.gamma", t.gamma(), "must be in [0, 1]");

@@ -177,7 +177,7 @@ void Trainer::run(int64_t total_episodes) {
     step_once();
     // Episode counts change only in steps where some env ended an episode.
     if (worker_->finished().empty()) continue;
-    if (periodic_eval_->maybe_run(episodes_, algorithm_->policy().block())) eval_fresh_ = true;
+    periodic_eval_->maybe_run(episodes_, algorithm_->policy().block());
     if (episodes_ >= next_log_) {
       log_metrics(false);
       while (next_log_ <= episodes_) next_log_ += cfg_.train().log_every_episodes();
@@ -221,10 +221,7 @@ void Trainer::write_tensorboard_row(const EpisodeSummary& s) {
   row.push_back({"train/return", s.episode_return});
   for (size_t i = 0; i < names.size(); ++i) row.push_back({"train/" + names[i], s.metrics[i]});
   for (const Metric& m : algorithm_->metrics()) row.push_back({metric_tag(m.name), m.value});
-  if (eval_fresh_) {
-    for (const Metric& m : periodic_eval_->columns()) row.push_back({metric_tag(m.name), m.value});
-    eval_fresh_ = false;
-  }
+  for (const Metric& m : periodic_eval_->take_fresh()) row.push_back({metric_tag(m.name), m.value});
   row.push_back({"system/env_steps_per_s", (s.env_steps - last_row_steps_) / dt});
   row.push_back({"system/updates_per_s", (s.updates - last_row_updates_) / dt});
   row.push_back({"system/episodes", static_cast<double>(s.episodes)});

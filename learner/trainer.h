@@ -96,7 +96,6 @@ class Trainer {
   int progress_metric_ = -1;  // index in the scenario's metric names; -1: none
   std::unique_ptr<MetricsCsv> csv_;
   std::unique_ptr<EventFileWriter> tensorboard_;  // <run>/tb/train/
-  bool eval_fresh_ = false;                       // an evaluation since the last row
   double last_row_s_ = 0;
   int64_t last_row_steps_ = 0, last_row_updates_ = 0;
   std::chrono::steady_clock::time_point start_, last_progress_;

@@ -4,6 +4,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -62,6 +65,44 @@ TEST(Trainer, WritesCsvCheckpointsAndSnapshot) {
   while (std::getline(csv, line)) ++lines;
   EXPECT_EQ(lines, 6);
   std::filesystem::remove_all(dir);
+}
+
+// The second periodic schedule (train.eval2_*) adds its own eval2/* columns after the
+// algorithm's; a particle run without it writes the columns it always did (no eval column).
+TEST(Trainer, SecondPeriodicEvaluationColumnsOnlyWhenAskedFor) {
+  auto header_of = [](const config::ExperimentConfig& cfg, const std::string& name) {
+    const std::string dir = temp_run(name);
+    Trainer t(cfg, files_in(dir));
+    t.run(40);
+    std::ifstream csv(dir + "/metrics.csv");
+    std::string header;
+    std::getline(csv, header);
+    std::vector<std::string> rows;
+    for (std::string line; std::getline(csv, line);) rows.push_back(line);
+    std::filesystem::remove_all(dir);
+    return std::make_pair(header, rows);
+  };
+  const auto [plain, plain_rows] = header_of(quick("maddpg"), "trainer_no_eval2");
+  EXPECT_EQ(plain.rfind("episode,env_steps,updates,wall_s,return,coverage,distance,", 0), 0u);
+  EXPECT_EQ(plain.find("eval"), std::string::npos) << plain;
+
+  auto cfg = quick("maddpg");
+  cfg.mutable_train()->set_eval2_every_episodes(20);
+  cfg.mutable_train()->set_eval2_episodes(5);
+  cfg.mutable_train()->set_eval2_seed(77);
+  const auto [with, rows] = header_of(cfg, "trainer_eval2");
+  // The same columns, then the schedule's.
+  EXPECT_EQ(with, plain + ",eval2/episode,eval2/coverage,eval2/distance,eval2/return");
+  ASSERT_EQ(rows.size(), 4u);                        // episodes 10, 20, 30, 40
+  auto eval2_episode = [](const std::string& row) {  // 4th cell from the end
+    size_t at = row.size();
+    for (int k = 0; k < 4; ++k) at = row.find_last_of(',', at - 1);
+    return std::stod(row.substr(at + 1));
+  };
+  EXPECT_EQ(eval2_episode(rows[0]), 0.0);  // none yet
+  EXPECT_EQ(eval2_episode(rows[1]), 20.0);
+  EXPECT_EQ(eval2_episode(rows[2]), 20.0);  // the last one made
+  EXPECT_EQ(eval2_episode(rows[3]), 40.0);
 }
 
 TEST(Trainer, SameSeedSameRunDifferentSeedDifferentRun) {
