@@ -4,7 +4,7 @@ add_executable(cimarl main.cc flag_checks.cc sim_commands.cc bench_commands.cc t
 target_sources(cimarl PRIVATE launch.cc secure_option.cc)
 target_link_libraries(cimarl PRIVATE cimarl_replay_service cimarl_learner_service cimarl_rollout_service
                       cimarl_launcher)
-target_link_libraries(cimarl PRIVATE cimarl_trainer cimarl_dds cimarl_common cimarl_sim CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(cimarl PRIVATE cimarl_build_info cimarl_trainer cimarl_dds cimarl_common cimarl_sim CLI11::CLI11 nlohmann_json::nlohmann_json
                       cimarl_warnings cimarl_opt)
 target_include_directories(cimarl PRIVATE ${PROJECT_SOURCE_DIR})
 # `cimarl experiment`: plans of runs, the process pool, results (depends on the command line

@@ -13,9 +13,11 @@
 
 #include "cli/flag_checks.h"
 #include "cli/secure_option.h"
+#include "common/build_info.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
 #include "common/dds/dds_config.h"
+#include "common/files.h"
 #include "distributed/launcher.h"
 #include "distributed/service_context.h"
 #include "sim/env.h"
@@ -78,6 +80,8 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
   }
   const std::string run_dir =
       std::filesystem::absolute(a.out.empty() ? default_launch_dir(cfg) : a.out).string();
+  make_dirs(run_dir);
+  record_build(run_dir, "launch");
   ctx.exit_code = run_launcher(checked, cfg, run_dir, g_launch_stop);
 }
 

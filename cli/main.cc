@@ -5,6 +5,7 @@
 
 #include "cli/commands.h"
 #include "cli/flag_checks.h"
+#include "common/build_info.h"
 #include "common/config.h"
 #include "common/log.h"
 
@@ -14,6 +15,8 @@ int main(int argc, char** argv) {
       "cooperative tasks, trained single-process or as a distributed actor/learner system\n"
       "over Cyclone DDS."};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("cimarl ") + cimarl::build_describe() +
+                                        " (commit " + cimarl::build_commit() + ")");
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->capture_default_str();

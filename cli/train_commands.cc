@@ -9,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/flag_checks.h"
+#include "common/build_info.h"
 #include "common/config.h"
 #include "learner/checkpoint.h"
 #include "learner/evaluate.h"
@@ -86,6 +87,7 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
                  cfg.scenario(), cfg.seed(), cfg.train().episodes(), opt.run_dir);
     trainer = std::make_unique<Trainer>(cfg, opt);
   }
+  record_build(opt.run_dir, a.resume.empty() ? "train" : "train --resume");
   trainer->run(cfg.train().episodes());
   std::printf("run %s: %lld episodes, %lld env steps, %lld updates; checkpoint in %s\n",
               opt.run_dir.c_str(), static_cast<long long>(trainer->episodes()),
