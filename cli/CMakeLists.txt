@@ -11,7 +11,8 @@ target_include_directories(cimarl PRIVATE ${PROJECT_SOURCE_DIR})
 # and file formats of train/eval only, not on the learner).
 cimarl_proto_library(cimarl_experiment_proto cli/proto/experiment.proto)
 cimarl_library(cimarl_experiment experiment/plan.cc experiment/process.cc experiment/run_files.cc
-               experiment/runner.cc experiment/results.cc experiment/stats.cc)
+               experiment/runner.cc experiment/results.cc experiment/stats.cc
+               experiment/learning_speed.cc)
 target_link_libraries(cimarl_experiment PUBLIC cimarl_experiment_proto cimarl_common
                       PRIVATE nlohmann_json::nlohmann_json)
 target_sources(cimarl PRIVATE experiment_commands.cc)

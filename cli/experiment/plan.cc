@@ -84,6 +84,42 @@ void check_plan(const Plan& plan, const std::string& path) {
     if (t.episodes() < 1) {
       fail(path, where, "episodes", std::to_string(t.episodes()), "must be >= 1");
     }
+    if (label_slug(t.eval_label()) != t.eval_label()) {
+      fail(path, where, "eval_label", quoted(t.eval_label()),
+           "use letters, digits, '.', '-' and '_' only");
+    }
+    std::set<std::string> eval_labels = {t.eval_label()};
+    for (const ExtraEval& x : t.extra_eval()) {
+      if (x.label().empty() || label_slug(x.label()) != x.label()) {
+        fail(path, where, "extra_eval.label", quoted(x.label()),
+             "is required: letters, digits, '.', '-' and '_' only (it names a file)");
+      }
+      if (!eval_labels.insert(x.label()).second) {
+        fail(path, where, "extra_eval.label", quoted(x.label()),
+             "names two evaluations (eval_label and extra_eval labels must differ)");
+      }
+      if (x.set_size() == 0) {
+        fail(path, where, "extra_eval.set", "[]",
+             "is empty: an extra evaluation changes env fields (e.g. env.fidelity=dynamic)");
+      }
+      for (const auto& set : x.set()) {
+        if (set.rfind("env.", 0) != 0 || set.find('=') == std::string::npos) {
+          fail(path, where, "extra_eval.set", quoted(set),
+               "must be env.<field>=<value> (`cimarl eval --set` changes env fields only)");
+        }
+      }
+    }
+    if (!t.speed_metric().empty() && !t.has_speed_level()) {
+      fail(path, where, "speed_level", "", "is required with speed_metric");
+    }
+    if (t.speed_metric().empty() && t.has_speed_level()) {
+      fail(path, where, "speed_metric", "", "is required with speed_level (a metrics.csv column)");
+    }
+    std::set<std::string> curves;
+    for (const auto& c : t.curve()) {
+      if (c.empty()) fail(path, where, "curve", "\"\"", "must name a metrics.csv column");
+      if (!curves.insert(c).second) fail(path, where, "curve", quoted(c), "given twice");
+    }
   }
 
   std::set<std::string> labels, slugs;
@@ -159,6 +195,16 @@ void check_config(const LoadedPlan& lp, const RunSpec& run) {
   } catch (const std::exception& e) {
     fail(lp.path, where, "config", value, e.what());
   }
+  for (const ExtraEvalSpec& x : run.extra_evals) {
+    try {
+      config::ExperimentConfig extra = cfg;
+      apply_overrides(extra, x.sets);
+      validate(extra, run.config);
+    } catch (const std::exception& e) {
+      fail(lp.path, task_where(lp.plan, run.task) + " extra_eval " + quoted(x.label), "set", "",
+           e.what());
+    }
+  }
   if (cfg.scenario() != run.scenario) {
     fail(lp.path, where, "config", value,
          "its scenario is " + quoted(cfg.scenario()) + ", the task's " + quoted(run.scenario));
@@ -218,6 +264,9 @@ LoadedPlan load_plan(const std::string& path, const PlanOverrides& overrides, bo
       base.label = e.label();
       base.config = replace_all(e.config(), "{scenario}", t.scenario());
       base.episodes = t.episodes();
+      for (const ExtraEval& x : t.extra_eval()) {
+        base.extra_evals.push_back({x.label(), {x.set().begin(), x.set().end()}});
+      }
       base.sets.push_back("train.threads=1");
       for (const auto& s : plan.set()) base.sets.push_back(s);
       for (const auto& s : t.set()) base.sets.push_back(s);
@@ -259,11 +308,18 @@ std::vector<std::string> resume_args(const RunSpec& run) {
           "--no-progress"};
 }
 
-std::vector<std::string> eval_args(const RunSpec& run, const Plan& plan) {
-  return {"eval",       run.dir,
-          "--episodes", std::to_string(plan.eval_episodes()),
-          "--seed",     std::to_string(plan.eval_seed()),
-          "--json"};
+std::vector<std::string> eval_args(const RunSpec& run, const Plan& plan, int extra) {
+  std::vector<std::string> a = {"eval",       run.dir,
+                                "--episodes", std::to_string(plan.eval_episodes()),
+                                "--seed",     std::to_string(plan.eval_seed()),
+                                "--json"};
+  if (extra >= 0) {
+    for (const auto& s : run.extra_evals.at(static_cast<size_t>(extra)).sets) {
+      a.emplace_back("--set");
+      a.push_back(s);
+    }
+  }
+  return a;
 }
 
 std::string shell_join(const std::vector<std::string>& args) {

@@ -17,7 +17,13 @@ class PlanError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// One training run and its evaluation.
+// An extra evaluation of a run's final policy (Task.extra_eval).
+struct ExtraEvalSpec {
+  std::string label;
+  std::vector<std::string> sets;  // `cimarl eval --set` values
+};
+
+// One training run and its evaluations.
 struct RunSpec {
   int task = 0;   // index into Plan.task
   int entry = 0;  // index into Plan.entry
@@ -28,11 +34,15 @@ struct RunSpec {
   std::string config;             // the config path with {scenario} replaced
   std::vector<std::string> sets;  // train.threads=1, then the plan's, task's, entry's
   int64_t episodes = 0;
-  std::string dir;  // <out>/<scenario>/<label slug>_s<seed>
+  std::string dir;                         // <out>/<scenario>/<label slug>_s<seed>
+  std::vector<ExtraEvalSpec> extra_evals;  // the task's
 
   std::string name() const;  // "<scenario>/<label slug>_s<seed>", for messages
   std::string log_path() const { return dir + ".log"; }
-  std::string eval_path() const { return dir + ".eval.json"; }
+  // <dir>.eval.json; of an extra evaluation <dir>.eval.<label>.json.
+  std::string eval_path(const std::string& extra_label = "") const {
+    return dir + (extra_label.empty() ? ".eval.json" : ".eval." + extra_label + ".json");
+  }
   std::string wall_path() const { return dir + ".wall.json"; }
 };
 
@@ -66,7 +76,8 @@ std::string label_slug(const std::string& label);
 // Argument vectors (without the program) of the three commands a run may need.
 std::vector<std::string> train_args(const RunSpec& run);
 std::vector<std::string> resume_args(const RunSpec& run);
-std::vector<std::string> eval_args(const RunSpec& run, const Plan& plan);
+// `extra`: -1 the plan's evaluation, k the run's extra_evals[k] (its --set values added).
+std::vector<std::string> eval_args(const RunSpec& run, const Plan& plan, int extra = -1);
 
 // Arguments joined for display, quoted where a shell would need it.
 std::string shell_join(const std::vector<std::string>& args);

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "cli/experiment/learning_speed.h"
 #include "cli/experiment/process.h"
 #include "cli/experiment/run_files.h"
 #include "cli/experiment/stats.h"
@@ -58,40 +59,89 @@ std::string utc_now() {
   return buf;
 }
 
+// Metrics where smaller is better: the paper's differences are (c - x) / c for them.
+bool lower_is_better(const std::string& metric) {
+  return metric == "distance" || metric == "collision_rate" || metric == "steps_to_goal";
+}
+
+// The column names of a task whose runs have no evaluation yet (afterwards the evaluation
+// JSON's own names are used).
+std::vector<std::string> default_metrics(const std::string& scenario) {
+  if (scenario.rfind("turtlebot3", 0) == 0)
+    return {"success_rate", "collision_rate", "steps_to_goal"};
+  return {"coverage", "distance"};
+}
+
+// The evaluations of a task: the plan's (extra -1), then the task's extra ones.
+struct EvalColumn {
+  int extra = -1;
+  std::string label;  // Task.eval_label for the plan's
+};
+
+std::vector<EvalColumn> evals_of(const Task& t) {
+  std::vector<EvalColumn> out = {{-1, t.eval_label()}};
+  for (int k = 0; k < t.extra_eval_size(); ++k) out.push_back({k, t.extra_eval(k).label()});
+  return out;
+}
+
 // The finished runs of one entry on one task.
 struct EntryResults {
   int entry = 0;
   std::vector<const RunSpec*> runs;  // all seeds
-  std::vector<const RunSpec*> done;  // with an evaluation
-  std::vector<double> coverage, distance, ret;
+  std::vector<const RunSpec*> done;  // with the plan's evaluation
+  // by_eval[e][metric]: the per-seed means of the runs with evaluation e (evals_of order).
+  std::vector<std::map<std::string, std::vector<double>>> by_eval;
+
+  const std::vector<double>& values(size_t e, const std::string& metric) const {
+    static const std::vector<double> kNone;
+    if (e >= by_eval.size()) return kNone;
+    const auto it = by_eval[e].find(metric);
+    return it == by_eval[e].end() ? kNone : it->second;
+  }
 };
 
-std::vector<EntryResults> gather(const LoadedPlan& lp, int task) {
-  std::vector<EntryResults> out;
+struct TaskResults {
+  std::vector<EntryResults> entries;
+  std::vector<std::string> metrics;  // the scenario's, as its evaluation JSON orders them
+};
+
+std::optional<EvalResult> read_eval_or_warn(const RunSpec& r, int extra) {
+  try {
+    return read_eval(r, extra);
+  } catch (const std::exception& ex) {
+    std::fprintf(stderr, "[experiment] %s: %s (counted as missing)\n", r.name().c_str(), ex.what());
+  }
+  return std::nullopt;
+}
+
+TaskResults gather(const LoadedPlan& lp, int task) {
+  TaskResults tr;
+  const std::vector<EvalColumn> evals = evals_of(lp.plan.task(task));
   std::map<int, size_t> index;
   for (const auto& r : lp.runs) {
     if (r.task != task) continue;
     if (index.count(r.entry) == 0) {
-      index[r.entry] = out.size();
-      out.emplace_back();
-      out.back().entry = r.entry;
+      index[r.entry] = tr.entries.size();
+      tr.entries.emplace_back();
+      tr.entries.back().entry = r.entry;
+      tr.entries.back().by_eval.resize(evals.size());
     }
-    EntryResults& e = out[index[r.entry]];
+    EntryResults& e = tr.entries[index[r.entry]];
     e.runs.push_back(&r);
-    std::optional<EvalResult> ev;
-    try {
-      ev = read_eval(r);
-    } catch (const std::exception& ex) {
-      std::fprintf(stderr, "[experiment] %s: %s (counted as missing)\n", r.name().c_str(),
-                   ex.what());
+    for (size_t k = 0; k < evals.size(); ++k) {
+      const std::optional<EvalResult> ev = read_eval_or_warn(r, evals[k].extra);
+      if (!ev) continue;
+      if (k == 0) e.done.push_back(&r);
+      for (const EvalMetric& m : ev->metrics) {
+        e.by_eval[k][m.name].push_back(m.mean);
+        if (std::find(tr.metrics.begin(), tr.metrics.end(), m.name) == tr.metrics.end()) {
+          tr.metrics.push_back(m.name);
+        }
+      }
     }
-    if (!ev) continue;
-    e.done.push_back(&r);
-    e.coverage.push_back(ev->coverage_mean);
-    e.distance.push_back(ev->distance_mean);
-    e.ret.push_back(ev->return_mean);
   }
-  return out;
+  if (tr.metrics.empty()) tr.metrics = default_metrics(lp.plan.task(task).scenario());
+  return tr;
 }
 
 std::string seeds_text(const EntryResults& e) {
@@ -99,10 +149,10 @@ std::string seeds_text(const EntryResults& e) {
   return "n = " + std::to_string(e.done.size()) + " of " + std::to_string(e.runs.size()) + " seeds";
 }
 
-std::string mean_std_text(const std::vector<double>& x) {
+std::string mean_std_text(const std::vector<double>& x, int digits = 3) {
   if (x.empty()) return "not run";
-  if (x.size() == 1) return num(x[0]) + " ± n/a";
-  return num(mean(x)) + " ± " + num(sample_std(x));
+  if (x.size() == 1) return num(x[0], digits) + " ± n/a";
+  return num(mean(x), digits) + " ± " + num(sample_std(x), digits);
 }
 
 const PaperFigure* paper_of(const Task& t, const std::string& label) {
@@ -112,21 +162,39 @@ const PaperFigure* paper_of(const Task& t, const std::string& label) {
   return nullptr;
 }
 
-// The paper's differences: coverage (x - c) / c, distance (c - x) / c, so negative is worse.
-std::string coverage_diff(double x, double ref) { return percent_text(x - ref, ref); }
-std::string distance_diff(double x, double ref) { return percent_text(ref - x, ref); }
+// The paper's figures exist for its particle metrics only.
+bool paper_has(const std::string& metric) { return metric == "coverage" || metric == "distance"; }
+double paper_value(const PaperFigure& p, const std::string& metric) {
+  return metric == "coverage" ? p.coverage() : p.distance();
+}
+
+// The paper's differences: (x - c) / c, or (c - x) / c where smaller is better, so that
+// negative is worse.
+std::string difference_text(const std::string& metric, double x, double ref) {
+  return lower_is_better(metric) ? percent_text(ref - x, ref) : percent_text(x - ref, ref);
+}
+
+std::string heading(const std::string& metric, const EvalColumn& ev, bool several) {
+  return several && !ev.label.empty() ? metric + " (" + ev.label + ")" : metric;
+}
+
+std::string welch_cells(const std::vector<double>& ours, const std::vector<double>& theirs) {
+  const WelchResult w = welch_t_test(ours, theirs);
+  if (!w.valid) return " n/a | | |";
+  return " " + num(w.t, 2) + " | " + num(w.df, 1) + " | " + sig(w.p) + " |";
+}
 
 void comparison_tables(std::ostringstream& md, const LoadedPlan& lp, int task,
-                       const std::vector<EntryResults>& entries, Entry::Group group,
-                       const EntryResults& ref) {
+                       const TaskResults& tr, Entry::Group group, const EntryResults& ref) {
   const Plan& plan = lp.plan;
   const Task& t = plan.task(task);
+  const std::vector<EvalColumn> evals = evals_of(t);
+  const bool several = evals.size() > 1;
   const std::string& ref_label = plan.entry(ref.entry).label();
   const PaperFigure* ref_paper = paper_of(t, ref_label);
-  const bool has_ref = !ref.coverage.empty();
   std::vector<const EntryResults*> rows;
   if (group == Entry::ABLATION) rows.push_back(&ref);
-  for (const auto& e : entries) {
+  for (const auto& e : tr.entries) {
     if (plan.entry(e.entry).group() == group) rows.push_back(&e);
   }
   // The paper's columns only where the plan gives the paper's figures for these entries.
@@ -134,60 +202,158 @@ void comparison_tables(std::ostringstream& md, const LoadedPlan& lp, int task,
   for (const EntryResults* e : rows) {
     show_paper |= e->entry != ref.entry && paper_of(t, plan.entry(e->entry).label()) != nullptr;
   }
-  const std::string vs = " | vs " + ref_label;
-  const std::string paper_head = show_paper ? " | paper | paper vs " + ref_label : "";
-  md << "| entry | seeds | coverage" << vs << paper_head << " | distance" << vs << paper_head
-     << " |\n|---|---|---:|---:" << (show_paper ? "|---:|---:" : "")
-     << "|---:|---:" << (show_paper ? "|---:|---:" : "") << "|\n";
+  auto paper_column = [&](size_t ev, const std::string& m) {
+    return show_paper && ev == 0 && paper_has(m);
+  };
+  md << "| entry | seeds |";
+  std::string rule = "|---|---|";
+  for (size_t ev = 0; ev < evals.size(); ++ev) {
+    for (const auto& m : tr.metrics) {
+      md << " " << heading(m, evals[ev], several) << " | vs " << ref_label << " |";
+      rule += "---:|---:|";
+      if (paper_column(ev, m)) {
+        md << " paper | paper vs " << ref_label << " |";
+        rule += "---:|---:|";
+      }
+    }
+  }
+  md << "\n" << rule << "\n";
   for (const EntryResults* e : rows) {
     const Entry& en = plan.entry(e->entry);
     const bool is_ref = e->entry == ref.entry;
     const PaperFigure* p = paper_of(t, en.label());
-    const bool has = !e->coverage.empty();
-    auto ours = [&](const std::vector<double>& x, const std::vector<double>& rx, bool coverage) {
-      if (is_ref) return std::string("—");
-      if (!has || !has_ref) return std::string("n/a");
-      return coverage ? coverage_diff(mean(x), mean(rx)) : distance_diff(mean(x), mean(rx));
-    };
-    auto paper = [&](bool coverage) -> std::pair<std::string, std::string> {
-      if (p == nullptr) return {"", ""};
-      const double v = coverage ? p->coverage() : p->distance();
-      if (is_ref || ref_paper == nullptr) return {num(v, 2), is_ref ? "—" : ""};
-      const double r = coverage ? ref_paper->coverage() : ref_paper->distance();
-      return {num(v, 2), coverage ? coverage_diff(v, r) : distance_diff(v, r)};
-    };
-    auto paper_cells = [&](bool coverage) {
-      if (!show_paper) return std::string();
-      const auto p = paper(coverage);
-      return " | " + p.first + " | " + p.second;
-    };
-    md << "| " << en.label() << (is_ref ? " (reference)" : "") << " | " << seeds_text(*e) << " | "
-       << mean_std_text(e->coverage) << " | " << ours(e->coverage, ref.coverage, true)
-       << paper_cells(true) << " | " << mean_std_text(e->distance) << " | "
-       << ours(e->distance, ref.distance, false) << paper_cells(false) << " |\n";
-  }
-  md << "\nWelch's t-test of " << ref_label
-     << " against each entry on the per-seed means (t > 0: " << ref_label
-     << " larger; df by Welch-Satterthwaite; p two-sided):\n\n"
-     << "| " << ref_label << " vs | coverage t | df | p | distance t | df | p |\n"
-     << "|---|---:|---:|---:|---:|---:|---:|\n";
-  for (const EntryResults* e : rows) {
-    if (e->entry == ref.entry) continue;
-    md << "| " << plan.entry(e->entry).label() << " |";
-    for (const auto& [ours, theirs] : {std::make_pair(&ref.coverage, &e->coverage),
-                                       std::make_pair(&ref.distance, &e->distance)}) {
-      const WelchResult w = welch_t_test(*ours, *theirs);
-      if (w.valid) {
-        md << " " << num(w.t, 2) << " | " << num(w.df, 1) << " | " << sig(w.p) << " |";
-      } else {
-        md << " n/a | | |";
+    md << "| " << en.label() << (is_ref ? " (reference)" : "") << " | " << seeds_text(*e) << " |";
+    for (size_t ev = 0; ev < evals.size(); ++ev) {
+      for (const auto& m : tr.metrics) {
+        const std::vector<double>& x = e->values(ev, m);
+        const std::vector<double>& rx = ref.values(ev, m);
+        const std::string vs = is_ref                    ? "—"
+                               : x.empty() || rx.empty() ? "n/a"
+                                                         : difference_text(m, mean(x), mean(rx));
+        md << " " << mean_std_text(x) << " | " << vs << " |";
+        if (!paper_column(ev, m)) continue;
+        std::string value, diff;
+        if (p != nullptr) {
+          value = num(paper_value(*p, m), 2);
+          if (is_ref) {
+            diff = "—";
+          } else if (ref_paper != nullptr) {
+            diff = difference_text(m, paper_value(*p, m), paper_value(*ref_paper, m));
+          }
+        }
+        md << " " << value << " | " << diff << " |";
       }
     }
     md << "\n";
   }
+  for (size_t ev = 0; ev < evals.size(); ++ev) {
+    md << "\nWelch's t-test of " << ref_label << " against each entry on the per-seed means"
+       << (several && !evals[ev].label.empty() ? " of the " + evals[ev].label + " evaluation" : "")
+       << " (t > 0: " << ref_label << " larger; df by Welch-Satterthwaite; p two-sided):\n\n"
+       << "| " << ref_label << " vs |";
+    std::string welch_rule = "|---|";
+    for (const auto& m : tr.metrics) {
+      md << " " << heading(m, evals[ev], several) << " t | df | p |";
+      welch_rule += "---:|---:|---:|";
+    }
+    md << "\n" << welch_rule << "\n";
+    for (const EntryResults* e : rows) {
+      if (e->entry == ref.entry) continue;
+      md << "| " << plan.entry(e->entry).label() << " |";
+      for (const auto& m : tr.metrics) md << welch_cells(ref.values(ev, m), e->values(ev, m));
+      md << "\n";
+    }
+  }
   bool any_missing = false;
   for (const EntryResults* e : rows) any_missing |= e->done.size() < 2;
   if (any_missing) md << "\n(n/a: a t-test needs at least 2 finished seeds on each side.)\n";
+  md << "\n";
+}
+
+// The per-run numbers of Task.speed_metric for the finished runs of an entry.
+struct EntrySpeed {
+  std::vector<LearningSpeed> runs;  // of `done`, in order; has_curve false where none
+  std::vector<double> episodes, auc;
+  int reached = 0;
+};
+
+EntrySpeed entry_speed(const EntryResults& e, const Task& t) {
+  EntrySpeed s;
+  for (const RunSpec* r : e.done) {
+    const LearningSpeed ls = learning_speed(read_curve(r->dir, t.speed_metric()), t.speed_level());
+    s.runs.push_back(ls);
+    if (!ls.has_curve) continue;
+    s.episodes.push_back(static_cast<double>(ls.episodes_to_level));
+    s.auc.push_back(ls.normalised_auc);
+    s.reached += ls.reached;
+  }
+  return s;
+}
+
+void speed_tables(std::ostringstream& md, const LoadedPlan& lp, int task, const TaskResults& tr,
+                  const EntryResults& ref) {
+  const Plan& plan = lp.plan;
+  const Task& t = plan.task(task);
+  const std::string& ref_label = plan.entry(ref.entry).label();
+  const std::string level = sig(t.speed_level());
+  const std::string metric = "`" + t.speed_metric() + "`";
+  md << "### " << t.scenario() << ": learning speed\n\n"
+     << "Per finished run, from the metrics.csv column " << metric
+     << (t.speed_metric().find('/') != std::string::npos
+             ? " (read at the episodes of its evaluations)"
+             : " (every logged row)")
+     << ": the first training episode at which it is >= " << level
+     << ", and the area under its curve divided by the curve's episode span (its mean level). "
+     << "A run that never reaches " << level << " is counted as not reached; in the mean, the "
+     << "std and the t-test its value is the episode of its curve's last point, a censored "
+     << "value (the true one is later, if any), marked >= in the per-seed table.\n\n"
+     << "| entry | seeds | reached " << level << " | episodes to " << level
+     << " | area / span |\n|---|---|---:|---:|---:|\n";
+  std::map<int, EntrySpeed> speeds;
+  for (const auto& e : tr.entries) speeds[e.entry] = entry_speed(e, t);
+  for (const auto& e : tr.entries) {
+    const EntrySpeed& s = speeds[e.entry];
+    md << "| " << plan.entry(e.entry).label() << (e.entry == ref.entry ? " (reference)" : "")
+       << " | " << seeds_text(e) << " | " << s.reached << " of " << s.episodes.size() << " | "
+       << mean_std_text(s.episodes, 0) << " | " << mean_std_text(s.auc) << " |\n";
+  }
+  md << "\nWelch's t-test of " << ref_label
+     << " against each entry (t < 0 in episodes: " << ref_label << " reaches " << level
+     << " sooner):\n\n| " << ref_label
+     << " vs | episodes t | df | p | area t | df | p |\n|---|---:|---:|---:|---:|---:|---:|\n";
+  const EntrySpeed& rs = speeds[ref.entry];
+  for (const auto& e : tr.entries) {
+    if (e.entry == ref.entry) continue;
+    const EntrySpeed& s = speeds[e.entry];
+    md << "| " << plan.entry(e.entry).label() << " |" << welch_cells(rs.episodes, s.episodes)
+       << welch_cells(rs.auc, s.auc) << "\n";
+  }
+  md << "\nPer seed: episodes to " << level << " / area over span.\n\n";
+  std::set<int64_t> seeds;
+  for (const auto& e : tr.entries) {
+    for (const RunSpec* r : e.runs) seeds.insert(r->seed);
+  }
+  md << "| entry |";
+  for (int64_t sd : seeds) md << " seed " << sd << " |";
+  md << "\n|---|";
+  for (size_t i = 0; i < seeds.size(); ++i) md << "---:|";
+  md << "\n";
+  for (const auto& e : tr.entries) {
+    const EntrySpeed& s = speeds[e.entry];
+    md << "| " << plan.entry(e.entry).label() << " |";
+    for (int64_t sd : seeds) {
+      std::string cell;
+      for (size_t i = 0; i < e.done.size(); ++i) {
+        if (e.done[i]->seed != sd) continue;
+        const LearningSpeed& ls = s.runs[i];
+        cell = !ls.has_curve ? "no curve"
+                             : (ls.reached ? "" : ">= ") + std::to_string(ls.episodes_to_level) +
+                                   " / " + num(ls.normalised_auc);
+      }
+      md << " " << cell << " |";
+    }
+    md << "\n";
+  }
   md << "\n";
 }
 
@@ -198,10 +364,14 @@ struct Curve {
   std::vector<int> n;
 };
 
-Curve mean_curve(const std::string& label, const std::vector<const RunSpec*>& runs) {
+Curve mean_curve(const std::string& label, const std::vector<const RunSpec*>& runs,
+                 const std::string& column) {
   std::map<int64_t, std::vector<double>> at;
   for (const RunSpec* r : runs) {
-    for (const CurvePoint& p : read_curve(r->dir, "return")) at[p.episode].push_back(p.value);
+    for (const CurvePoint& p :
+         on_logging_grid(read_curve(r->dir, column), logging_period(r->dir, column))) {
+      at[p.episode].push_back(p.value);
+    }
   }
   Curve c;
   c.label = label;
@@ -226,18 +396,30 @@ std::string gp_quoted(const std::string& s) {
   return out + "'";
 }
 
+// "eval2/success_rate" -> "eval2_success_rate": a curve's column in a file name.
+std::string column_slug(const std::string& column) { return label_slug(column); }
+
+std::string y_label(const std::string& column) {
+  if (column == "return") return "episode return (mean of the last logged episodes)";
+  if (column.find('/') != std::string::npos) return column + " (periodic evaluation)";
+  return column + " (mean of the last logged training episodes)";
+}
+
 // Writes <figures>/<stem>.dat and .gp and runs gnuplot for .png and .svg. Returns the
 // Markdown that shows the figure, or says why there is none.
 std::string make_figure(const std::string& figures_dir, const std::string& stem,
-                        const std::string& title, const std::vector<Curve>& curves,
-                        ResultsReport& report) {
+                        const std::string& title, const std::string& column,
+                        const std::vector<Curve>& curves, ResultsReport& report) {
   std::vector<const Curve*> drawn;
   for (const auto& c : curves) {
     if (!c.episode.empty()) drawn.push_back(&c);
   }
-  if (drawn.empty()) return "(no learning curve yet: no finished run with a metrics.csv)\n\n";
+  if (drawn.empty()) {
+    return "(no `" + column + "` curve yet: no finished run with it in its metrics.csv)\n\n";
+  }
   std::ostringstream dat;
-  dat << "# " << title << "\n# per entry: episode, mean return over seeds, std, seeds\n";
+  dat << "# " << title << "\n# per entry: episode, mean of " << column
+      << " over seeds, std, seeds\n";
   for (size_t i = 0; i < drawn.size(); ++i) {
     dat << "# " << drawn[i]->label << "\n";
     for (size_t j = 0; j < drawn[i]->episode.size(); ++j) {
@@ -249,8 +431,8 @@ std::string make_figure(const std::string& figures_dir, const std::string& stem,
   std::ostringstream gp;
   gp << "# " << title << " (written by cimarl experiment; run in this directory)\n"
      << "set title " << gp_quoted(title) << " noenhanced\n"
-     << "set xlabel 'training episodes'\nset ylabel 'episode return (mean of the last logged "
-        "episodes)'\n"
+     << "set xlabel 'training episodes'\nset ylabel " << gp_quoted(y_label(column))
+     << " noenhanced\n"
      << "set key bottom right noenhanced\nset grid\nset format x '%.0s%c'\n";
   std::ostringstream plot;
   plot << "plot ";
@@ -294,7 +476,17 @@ std::string make_figure(const std::string& figures_dir, const std::string& stem,
   return caption;
 }
 
-std::string run_cell(const RunSpec& r) {
+// "0.850 / 0.120": the means of an evaluation's metrics, in `metrics` order.
+std::string eval_cell(const EvalResult& ev, const std::vector<std::string>& metrics) {
+  std::string out;
+  for (const auto& m : metrics) {
+    const EvalMetric* x = ev.metric(m);
+    out += (out.empty() ? "" : " / ") + (x ? num(x->mean) : std::string("n/a"));
+  }
+  return out;
+}
+
+std::string run_cell(const RunSpec& r, const Task& t, const std::vector<std::string>& metrics) {
   const WallTime w = read_wall(r);
   const std::string wall = duration_text(w.train_s + w.eval_s);
   std::optional<EvalResult> ev;
@@ -308,7 +500,17 @@ std::string run_cell(const RunSpec& r) {
     const int64_t trained = latest_checkpoint_episodes(r.dir);
     const std::string budget =
         trained >= 0 && trained != r.episodes ? ", trained " + std::to_string(trained) : "";
-    return num(ev->coverage_mean) + " / " + num(ev->distance_mean) + " (" + wall + budget + ")";
+    std::string cell = eval_cell(*ev, metrics);
+    for (const EvalColumn& x : evals_of(t)) {
+      if (x.extra < 0) continue;
+      std::optional<EvalResult> xe;
+      try {
+        xe = read_eval(r, x.extra);
+      } catch (const std::exception&) {
+      }
+      cell += "; " + x.label + " " + (xe ? eval_cell(*xe, metrics) : std::string("not run"));
+    }
+    return cell + " (" + wall + budget + ")";
   }
   switch (run_status(r)) {
     case RunStatus::kEvaluate:
@@ -321,29 +523,61 @@ std::string run_cell(const RunSpec& r) {
   }
 }
 
-void per_seed_table(std::ostringstream& md, const Plan& plan,
-                    const std::vector<EntryResults>& entries) {
+void per_seed_table(std::ostringstream& md, const Plan& plan, int task, const TaskResults& tr) {
   std::set<int64_t> seeds;
-  for (const auto& e : entries) {
+  for (const auto& e : tr.entries) {
     for (const RunSpec* r : e.runs) seeds.insert(r->seed);
   }
-  md << "| entry |";
+  std::string names;
+  for (const auto& m : tr.metrics) names += (names.empty() ? "" : " / ") + m;
+  md << names << " of each run's evaluation";
+  if (plan.task(task).extra_eval_size() > 0) md << ", then of each extra evaluation";
+  md << " (wall time of training and evaluation).\n\n| entry |";
   for (int64_t s : seeds) md << " seed " << s << " |";
   md << "\n|---|";
   for (size_t i = 0; i < seeds.size(); ++i) md << "---:|";
   md << "\n";
-  for (const auto& e : entries) {
+  for (const auto& e : tr.entries) {
     md << "| " << plan.entry(e.entry).label() << " |";
     for (int64_t s : seeds) {
       const RunSpec* run = nullptr;
       for (const RunSpec* r : e.runs) {
         if (r->seed == s) run = r;
       }
-      md << " " << (run ? run_cell(*run) : "") << " |";
+      md << " " << (run ? run_cell(*run, plan.task(task), tr.metrics) : "") << " |";
     }
     md << "\n";
   }
   md << "\n";
+}
+
+// Which binaries trained the finished runs (<run>/trained_by.jsonl), e.g. "`v1-3-gabc`
+// (commit abc...) for 12 runs; not recorded for 2 runs".
+std::string trained_by_text(const LoadedPlan& lp) {
+  std::map<std::string, int> by_build;
+  int unrecorded = 0, finished = 0;
+  for (const auto& r : lp.runs) {
+    if (!std::filesystem::exists(r.eval_path())) continue;
+    ++finished;
+    const std::vector<BuildRecord> records = read_trained_by(r.dir);
+    if (records.empty()) ++unrecorded;
+    std::set<std::string> builds;
+    for (const auto& b : records) {
+      builds.insert("`" + b.describe + "` (commit `" + b.commit.substr(0, 12) + "`)");
+    }
+    for (const auto& b : builds) ++by_build[b];
+  }
+  if (finished == 0) return "no finished run yet";
+  std::string out;
+  for (const auto& [build, n] : by_build) {
+    out += (out.empty() ? "" : "; ") + build + " for " + std::to_string(n) + " of " +
+           std::to_string(finished) + " finished runs";
+  }
+  if (unrecorded > 0) {
+    out += (out.empty() ? "" : "; ") + std::string("not recorded for ") +
+           std::to_string(unrecorded) + " (trained before runs recorded it in trained_by.jsonl)";
+  }
+  return out;
 }
 
 }  // namespace
@@ -353,6 +587,11 @@ std::string percent_text(double difference, double ref) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%+.2f%%", 100 * difference / ref);
   return buf;
+}
+
+std::string figure_stem(const std::string& plan, const std::string& scenario,
+                        const std::string& column) {
+  return plan + "_" + scenario + "_" + column_slug(column);
 }
 
 ResultsReport write_results(const LoadedPlan& lp) {
@@ -375,43 +614,68 @@ ResultsReport write_results(const LoadedPlan& lp) {
   if (!plan.notes().empty()) md << trimmed(plan.notes()) << "\n\n";
   md << "Written by `cimarl experiment " << lp.path << "` on " << utc_now() << ": "
      << report.runs_done << " of " << report.runs_total << " runs finished"
-     << (report.runs_done < report.runs_total ? " (partial results)" : "") << ". Commit "
-     << commit_text() << "; machine " << cpu_model() << ", " << cpu_count() << " cores; runs in `"
-     << lp.out << "`, " << lp.jobs << " at a time, one update thread each.\n\n"
+     << (report.runs_done < report.runs_total ? " (partial results)" : "")
+     << ". Page written from commit " << commit_text() << "; runs trained by "
+     << trained_by_text(lp) << ". Machine " << cpu_model() << ", " << cpu_count()
+     << " cores; runs in `" << lp.out << "`, " << lp.jobs
+     << " at a time, one update thread each.\n\n"
      << "Each run trains with `cimarl train` for the task's episodes, then `cimarl eval` runs "
      << plan.eval_episodes() << " greedy test episodes (seed " << plan.eval_seed()
      << "). Tables: mean ± standard deviation over seeds of the per-seed means (n - 1). "
      << "Differences relative to " << plan.entry(ref_index).label()
-     << " as in the paper: coverage (x - c) / c, distance (c - x) / c, so negative is worse.\n\n";
+     << " as in the paper: (x - c) / c, or (c - x) / c where smaller is better (distance, "
+        "collision_rate, steps_to_goal), so negative is worse.\n\n";
 
   for (int ti = 0; ti < plan.task_size(); ++ti) {
     const Task& t = plan.task(ti);
-    const std::vector<EntryResults> entries = gather(lp, ti);
+    const TaskResults tr = gather(lp, ti);
     const EntryResults* ref = nullptr;
     bool has_ablation = false;
-    for (const auto& e : entries) {
+    for (const auto& e : tr.entries) {
       if (e.entry == ref_index) ref = &e;
       has_ablation |= plan.entry(e.entry).group() == Entry::ABLATION;
     }
     md << "## " << t.scenario() << (t.title().empty() ? "" : " (" + t.title() + ")") << "\n\n"
-       << t.episodes() << " training episodes per run.\n\n";
-    comparison_tables(md, lp, ti, entries, Entry::MAIN, *ref);
-    std::vector<Curve> main_curves, ablation_curves;
-    for (const auto& e : entries) {
-      const Entry& en = plan.entry(e.entry);
-      Curve c = mean_curve(en.label(), e.done);
-      if (en.group() == Entry::MAIN) main_curves.push_back(c);
-      if (en.group() == Entry::ABLATION || e.entry == ref_index) ablation_curves.push_back(c);
+       << t.episodes() << " training episodes per run.";
+    for (const ExtraEval& x : t.extra_eval()) {
+      std::string sets;
+      for (const auto& st : x.set()) sets += (sets.empty() ? "`--set " : " `--set ") + st + "`";
+      md << " Columns \"(" << x.label() << ")\": the same test episodes evaluated with " << sets
+         << (t.eval_label().empty() ? "" : "; \"(" + t.eval_label() + ")\": as trained") << ".";
     }
-    md << make_figure(figures_dir, t.scenario() + "_return",
-                      t.scenario() + ": training return, mean ± 1 std over seeds", main_curves,
-                      report);
+    md << "\n\n";
+    comparison_tables(md, lp, ti, tr, Entry::MAIN, *ref);
+    std::vector<std::string> curves(t.curve().begin(), t.curve().end());
+    if (curves.empty()) curves.push_back("return");
+    for (const auto& column : curves) {
+      std::vector<Curve> main_curves;
+      for (const auto& e : tr.entries) {
+        if (plan.entry(e.entry).group() == Entry::MAIN) {
+          main_curves.push_back(mean_curve(plan.entry(e.entry).label(), e.done, column));
+        }
+      }
+      md << make_figure(figures_dir, figure_stem(plan.name(), t.scenario(), column),
+                        t.scenario() + ": " + (column == "return" ? "training return" : column) +
+                            ", mean ± 1 std over seeds",
+                        column, main_curves, report);
+    }
+    if (!t.speed_metric().empty()) speed_tables(md, lp, ti, tr, *ref);
     if (has_ablation) {
       md << "### " << t.scenario() << ": ablations\n\n";
-      comparison_tables(md, lp, ti, entries, Entry::ABLATION, *ref);
-      md << make_figure(figures_dir, t.scenario() + "_return_ablation",
-                        t.scenario() + " ablations: training return, mean ± 1 std over seeds",
-                        ablation_curves, report);
+      comparison_tables(md, lp, ti, tr, Entry::ABLATION, *ref);
+      for (const auto& column : curves) {
+        std::vector<Curve> ablation_curves;
+        for (const auto& e : tr.entries) {
+          if (plan.entry(e.entry).group() == Entry::ABLATION || e.entry == ref_index) {
+            ablation_curves.push_back(mean_curve(plan.entry(e.entry).label(), e.done, column));
+          }
+        }
+        md << make_figure(figures_dir, figure_stem(plan.name(), t.scenario(), column) + "_ablation",
+                          t.scenario() +
+                              " ablations: " + (column == "return" ? "training return" : column) +
+                              ", mean ± 1 std over seeds",
+                          column, ablation_curves, report);
+      }
     }
   }
 
@@ -419,22 +683,22 @@ ResultsReport write_results(const LoadedPlan& lp) {
     md << "<!-- included from " << inc << " -->\n" << trimmed(read_file(inc)) << "\n\n";
   }
 
-  md << "## Per-seed results\n\nCoverage / distance of each run's evaluation (wall time of "
-        "training and evaluation).\n\n";
+  md << "## Per-seed results\n\n";
   for (int ti = 0; ti < plan.task_size(); ++ti) {
     md << "### " << plan.task(ti).scenario() << "\n\n";
-    per_seed_table(md, plan, gather(lp, ti));
+    per_seed_table(md, plan, ti, gather(lp, ti));
   }
 
   md << "## Runs\n\n`cimarl` below is `" << exe
      << "`. Every run: `train` (or `train --resume "
-        "RUN --episodes E --no-progress` for a run stopped part-way), then `eval`, whose last "
-        "stdout line is `RUN.eval.json`; logs in `RUN.log`.\n\n"
+        "RUN --episodes E --no-progress` for a run stopped part-way), then `eval` (and each "
+        "extra evaluation), whose last stdout line is `RUN.eval.json` (`RUN.eval.LABEL.json`); "
+        "logs in `RUN.log`, the binaries that trained it in `RUN/trained_by.jsonl`.\n\n"
      << "| task | entry | group | config | --set | seeds | episodes |\n"
      << "|---|---|---|---|---|---|---:|\n";
   std::vector<std::string> commands;
   for (int ti = 0; ti < plan.task_size(); ++ti) {
-    for (const auto& e : gather(lp, ti)) {
+    for (const auto& e : gather(lp, ti).entries) {
       const RunSpec& r0 = *e.runs.front();
       std::string sets, seeds;
       for (const auto& s : r0.sets) sets += (sets.empty() ? "`" : ", `") + s + "`";
@@ -442,6 +706,9 @@ ResultsReport write_results(const LoadedPlan& lp) {
         seeds += (seeds.empty() ? "" : ", ") + std::to_string(r->seed);
         commands.push_back("cimarl " + shell_join(train_args(*r)));
         commands.push_back("cimarl " + shell_join(eval_args(*r, plan)));
+        for (size_t k = 0; k < r->extra_evals.size(); ++k) {
+          commands.push_back("cimarl " + shell_join(eval_args(*r, plan, static_cast<int>(k))));
+        }
       }
       md << "| " << plan.task(ti).scenario() << " | " << plan.entry(e.entry).label() << " | "
          << Entry::Group_Name(plan.entry(e.entry).group()) << " | `" << r0.config << "` | " << sets

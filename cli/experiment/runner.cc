@@ -47,10 +47,22 @@ enum class Stage { kTrain, kEval };
 struct Active {
   const RunSpec* run = nullptr;
   Stage stage = Stage::kTrain;
+  int eval = -1;  // kEval: -1 the plan's evaluation, k the run's extra_evals[k]
   pid_t pid = -1;
   Clock::time_point started;
   int64_t episodes_at_start = 0;  // of this training segment
 };
+
+// The extra evaluation's label ("" for the plan's evaluation).
+std::string eval_label(const Active& a) {
+  return a.eval < 0 ? "" : a.run->extra_evals.at(static_cast<size_t>(a.eval)).label;
+}
+
+// Where an evaluation's stdout goes until its last line is kept as the JSON.
+std::string eval_out_path(const Active& a) {
+  const std::string label = eval_label(a);
+  return a.run->dir + (label.empty() ? ".eval.out" : ".eval." + label + ".out");
+}
 
 // Seconds per training episode measured in this invocation, by (scenario, label).
 class RateBook {
@@ -131,8 +143,11 @@ void PlanRunner::start(const RunSpec& run) {
 
 void PlanRunner::start_stage(const RunSpec& run, Stage stage) {
   std::vector<std::string> args;
+  int eval = -1;
   if (stage == Stage::kEval) {
-    args = eval_args(run, lp_.plan);
+    const std::vector<int> missing = missing_evals(run);
+    eval = missing.empty() ? -1 : missing.front();
+    args = eval_args(run, lp_.plan, eval);
   } else {
     args = run_status(run) == RunStatus::kResume ? resume_args(run) : train_args(run);
   }
@@ -143,15 +158,17 @@ void PlanRunner::start_stage(const RunSpec& run, Stage stage) {
   Active a;
   a.run = &run;
   a.stage = stage;
+  a.eval = eval;
   a.started = Clock::now();
   a.episodes_at_start = stage == Stage::kTrain ? last_logged_episode(run.dir) : 0;
   // Evaluation's stdout is kept apart: its last line is the result.
-  a.pid = stage == Stage::kEval ? spawn_child(exe_, args, run.dir + ".eval.out", run.log_path())
+  a.pid = stage == Stage::kEval ? spawn_child(exe_, args, eval_out_path(a), run.log_path())
                                 : spawn_child(exe_, args, run.log_path(), run.log_path(), true);
+  const std::string what = stage == Stage::kEval   ? (eval < 0 ? "eval" : "eval " + eval_label(a))
+                           : args[1] == "--resume" ? "resume training"
+                                                   : "train";
   std::fprintf(stderr, "%s[experiment] start %s: %s\n", tty_ ? "\r\033[K" : "", run.name().c_str(),
-               stage == Stage::kEval   ? "eval"
-               : args[1] == "--resume" ? "resume training"
-                                       : "train");
+               what.c_str());
   active_.push_back(a);
 }
 
@@ -182,7 +199,7 @@ void PlanRunner::finished(Active a, int wait_status) {
     return;
   }
   add_wall(run, 0, seconds);
-  const std::string out_path = run.dir + ".eval.out";
+  const std::string out_path = eval_out_path(a);
   std::string out;
   try {
     out = read_file(out_path);
@@ -196,7 +213,8 @@ void PlanRunner::finished(Active a, int wait_status) {
   std::filesystem::remove(out_path, ec);
   if (stopping_) return;
   if (code != 0) {
-    fail(a, "eval exited with status " + std::to_string(code));
+    fail(a, (a.eval < 0 ? "eval" : "eval " + eval_label(a)) + " exited with status " +
+                std::to_string(code));
     return;
   }
   while (!out.empty() && out.back() == '\n') out.pop_back();
@@ -204,11 +222,18 @@ void PlanRunner::finished(Active a, int wait_status) {
       out.substr(out.find_last_of('\n') == std::string::npos ? 0 : out.find_last_of('\n') + 1);
   try {
     const EvalResult r = parse_eval_json(last, run.name() + " eval output");
-    write_file_atomic(run.eval_path(), last + "\n");
+    write_file_atomic(run.eval_path(eval_label(a)), last + "\n");
     rates_.add_eval(seconds);
+    if (!missing_evals(run).empty()) {
+      std::fprintf(stderr, "%s[experiment] %s %s: %s\n", tty_ ? "\r\033[K" : "", run.name().c_str(),
+                   a.eval < 0 ? "eval" : ("eval " + eval_label(a)).c_str(),
+                   describe_eval(r).c_str());
+      start_stage(run, Stage::kEval);
+      return;
+    }
     ++report_.finished;
-    std::fprintf(stderr, "%s[experiment] done %s: coverage %.3f, distance %.3f (%s)\n",
-                 tty_ ? "\r\033[K" : "", run.name().c_str(), r.coverage_mean, r.distance_mean,
+    std::fprintf(stderr, "%s[experiment] done %s: %s (%s)\n", tty_ ? "\r\033[K" : "",
+                 run.name().c_str(), describe_eval(r).c_str(),
                  duration_text(read_wall(run).train_s + read_wall(run).eval_s).c_str());
   } catch (const std::exception& e) {
     fail(a, e.what());
@@ -375,8 +400,11 @@ void print_dry_run(const LoadedPlan& lp) {
                   shell_join(s == RunStatus::kResume ? resume_args(r) : train_args(r)).c_str(),
                   r.log_path().c_str());
     }
-    std::printf("  %s %s | tail -n 1 > %s\n", exe.c_str(),
-                shell_join(eval_args(r, lp.plan)).c_str(), r.eval_path().c_str());
+    for (int k : missing_evals(r)) {
+      const std::string label = k < 0 ? "" : r.extra_evals[static_cast<size_t>(k)].label;
+      std::printf("  %s %s | tail -n 1 > %s\n", exe.c_str(),
+                  shell_join(eval_args(r, lp.plan, k)).c_str(), r.eval_path(label).c_str());
+    }
   }
   std::printf("%zu runs, %d to do, %d at a time; results to %s\n", lp.runs.size(), todo, lp.jobs,
               lp.results.c_str());

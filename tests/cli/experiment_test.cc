@@ -118,16 +118,16 @@ TEST_F(ExperimentCli, TinyPlanGivesResultsAndFiguresThenRedoesNothing) {
   ASSERT_EQ(welch.size(), 7u) << md;
   EXPECT_NE(md.find("## Per-seed results"), std::string::npos);
   EXPECT_NE(md.find("--seed 2 --episodes 600 --set train.threads=1"), std::string::npos);
-  EXPECT_NE(md.find("(figures/sparse_spread_return.png)"), std::string::npos) << md;
+  EXPECT_NE(md.find("(figures/tiny_sparse_spread_return.png)"), std::string::npos) << md;
 
-  const std::string png = dir_ + "/docs/figures/sparse_spread_return.png";
-  const std::string svg = dir_ + "/docs/figures/sparse_spread_return.svg";
+  const std::string png = dir_ + "/docs/figures/tiny_sparse_spread_return.png";
+  const std::string svg = dir_ + "/docs/figures/tiny_sparse_spread_return.svg";
   EXPECT_EQ(file_head(png, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   const std::string svg_head = file_head(svg, 400);
   EXPECT_TRUE(svg_head.rfind("<?xml", 0) == 0 || svg_head.rfind("<svg", 0) == 0) << svg_head;
   EXPECT_NE(svg_head.find("<svg"), std::string::npos) << svg_head;
   // 600 logged rows per run, downsampled to at most ~500 points per line.
-  std::ifstream dat(dir_ + "/docs/figures/sparse_spread_return.dat");
+  std::ifstream dat(dir_ + "/docs/figures/tiny_sparse_spread_return.dat");
   std::vector<int> points(1, 0);
   for (std::string line; std::getline(dat, line);) {
     if (line.empty() && points.back() > 0) points.push_back(0);
@@ -170,8 +170,8 @@ TEST_F(ExperimentCli, TinyPlanGivesResultsAndFiguresThenRedoesNothing) {
   EXPECT_NE(r.output.find("gnuplot is not installed"), std::string::npos) << r.output;
   EXPECT_NE(read_file(dir_ + "/nognuplot/R.md").find("No figure: gnuplot is not installed"),
             std::string::npos);
-  EXPECT_TRUE(fs::exists(dir_ + "/nognuplot/figures/sparse_spread_return.gp"));
-  EXPECT_FALSE(fs::exists(dir_ + "/nognuplot/figures/sparse_spread_return.png"));
+  EXPECT_TRUE(fs::exists(dir_ + "/nognuplot/figures/tiny_sparse_spread_return.gp"));
+  EXPECT_FALSE(fs::exists(dir_ + "/nognuplot/figures/tiny_sparse_spread_return.png"));
 }
 
 TEST_F(ExperimentCli, SigintStopsChildrenAndTheNextInvocationResumes) {
