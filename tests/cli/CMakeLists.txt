@@ -1,6 +1,6 @@
 cimarl_test(cli_train_test SOURCES train_eval_cli_test.cc train_eval_turtlebot3_cli_test.cc LIBS cimarl_common nlohmann_json::nlohmann_json)
 cimarl_test(cli_experiment_test SOURCES experiment_test.cc experiment_stats_test.cc
-            experiment_results_test.cc
+            experiment_results_test.cc experiment_turtlebot3_test.cc
             LIBS cimarl_experiment cimarl_common nlohmann_json::nlohmann_json)
 cimarl_test(cli_tensorboard_test SOURCES tensorboard_cli_test.cc
             LIBS cimarl_tensorboard cimarl_common nlohmann_json::nlohmann_json)
