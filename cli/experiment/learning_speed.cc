@@ -1,6 +1,5 @@
 #include "cli/experiment/learning_speed.h"
 
-
 namespace cimarl::experiment {
 
 LearningSpeed learning_speed(const std::vector<CurvePoint>& curve, double level) {

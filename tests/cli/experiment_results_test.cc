@@ -140,8 +140,8 @@ void fake_run(const std::string& run_dir, double success, double collision, doub
     j << R"({"scenario": "turtlebot3_nav", "algorithm": "x", "episodes": 100, "success_rate_mean": )"
       << s << R"(, "success_rate_std": 0.1, "collision_rate_mean": )" << c
       << R"(, "collision_rate_std": 0.1, "steps_to_goal_mean": 150, "steps_to_goal_std": 20,)"
-      << R"( "success_rate": )" << s << R"(, "collision_rate": )" << c
-      << R"(, "return_mean": 20})" << "\n";
+      << R"( "success_rate": )" << s << R"(, "collision_rate": )" << c << R"(, "return_mean": 20})"
+      << "\n";
     return j.str();
   };
   write_file_atomic(run_dir + ".eval.json", eval_json(success, collision));
@@ -218,9 +218,9 @@ TEST_F(ExperimentResults, TurtleBot3PageHasItsMetricsPlanarAndDynamicAndLearning
   ASSERT_EQ(mad.size(), 14u) << md;
   EXPECT_EQ(mad[1], "3");
   EXPECT_EQ(mad[2], "0.700 ± 0.100");
-  EXPECT_EQ(mad[3], "-22.22%");   // (0.7 - 0.9) / 0.9
+  EXPECT_EQ(mad[3], "-22.22%");  // (0.7 - 0.9) / 0.9
   EXPECT_EQ(mad[4], "0.200 ± 0.000");
-  EXPECT_EQ(mad[5], "-100.00%");  // fewer collisions are better: (0.1 - 0.2) / 0.1
+  EXPECT_EQ(mad[5], "-100.00%");       // fewer collisions are better: (0.1 - 0.2) / 0.1
   EXPECT_EQ(mad[8], "0.600 ± 0.100");  // dynamic
   EXPECT_EQ(md.find("coverage"), std::string::npos);
   EXPECT_NE(md.find("against each entry on the per-seed means of the planar evaluation"),
