@@ -45,6 +45,8 @@ TEST(SystemInProcess, TurtleBot3TransitionsFlowUpdatesHappenAndTheLearnerEvaluat
   cfg.mutable_train()->set_log_every_episodes(2);
   cfg.mutable_train()->set_eval_every_episodes(4);
   cfg.mutable_train()->set_eval_during_episodes(2);
+  cfg.mutable_train()->set_eval2_every_episodes(5);  // the second schedule, eval2/*
+  cfg.mutable_train()->set_eval2_episodes(1);
   cfg.mutable_dds()->set_run_id(test_run_id("inprocess-tb3"));
   cfg.mutable_dds()->set_status_period_ms(20);
   const ServiceContext ctx = make_service_context(cfg);
@@ -98,26 +100,31 @@ TEST(SystemInProcess, TurtleBot3TransitionsFlowUpdatesHappenAndTheLearnerEvaluat
   // Episodes of the DART world end early (goal or collision for all robots) or at 500.
   EXPECT_LT(w.env_steps, w.episodes * 500 + 2 * 500);
 
-  // metrics.csv: eval/* columns, and the learner's evaluations at 4, 8 ... episodes.
+  // metrics.csv: eval/* columns, and the learner's evaluations at 4, 8 ... episodes; eval2/*
+  // at 5, 10 ...
   std::ifstream csv(dir + "/metrics.csv");
   std::string line;
   ASSERT_TRUE(std::getline(csv, line));
   const auto header = split_csv(line);
-  int at = -1, success = -1;
+  int at = -1, success = -1, at2 = -1;
   for (size_t i = 0; i < header.size(); ++i) {
     if (header[i] == "eval/episode") at = static_cast<int>(i);
+    if (header[i] == "eval2/episode") at2 = static_cast<int>(i);
     if (header[i] == "eval/success_rate") success = static_cast<int>(i);
   }
   ASSERT_GE(at, 0) << line;
   ASSERT_GE(success, 0) << line;
-  double last_eval = 0;
+  ASSERT_GE(at2, 0) << line;
+  double last_eval = 0, last_eval2 = 0;
   while (std::getline(csv, line)) {
     const auto row = split_csv(line);
     last_eval = std::stod(row[at]);
+    last_eval2 = std::stod(row[at2]);
     EXPECT_GE(std::stod(row[success]), 0.0);
     EXPECT_LE(std::stod(row[success]), 1.0);
   }
   EXPECT_GE(last_eval, 4.0);
+  EXPECT_GE(last_eval2, 5.0);
   std::filesystem::remove_all(dir);
 }
 
