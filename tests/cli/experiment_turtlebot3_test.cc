@@ -50,7 +50,8 @@ TEST(ExperimentTurtleBot3, SmokePlanTrainsEvaluatesPlanarAndDynamicAndWritesTheS
   // The binary that trained the run: this build's commit (or "unknown" outside git).
   const auto built = nlohmann::json::parse(read_file(run + "/trained_by.jsonl"));
   EXPECT_EQ(built["command"], "train");
-  EXPECT_TRUE(std::regex_match(built["commit"].get<std::string>(), std::regex("[0-9a-f]{40}|unknown")))
+  EXPECT_TRUE(
+      std::regex_match(built["commit"].get<std::string>(), std::regex("[0-9a-f]{40}|unknown")))
       << built.dump();
 
   const std::string md = read_file(dir + "/docs/R.md");
@@ -64,9 +65,9 @@ TEST(ExperimentTurtleBot3, SmokePlanTrainsEvaluatesPlanarAndDynamicAndWritesTheS
     EXPECT_NE(md.find(text), std::string::npos) << text << "\n" << md;
   }
   // Per seed: episodes to 0.8 (or ">= 8", not reached in 8 episodes) / area.
-  EXPECT_TRUE(std::regex_search(md, std::regex(R"(\| MADDPG \| (>= )?[0-9]+ / [0-9.]+ \|)")))
-      << md;
-  const std::string png = dir + "/docs/figures/turtlebot3_smoke_turtlebot3_nav_eval2_success_rate.png";
+  EXPECT_TRUE(std::regex_search(md, std::regex(R"(\| MADDPG \| (>= )?[0-9]+ / [0-9.]+ \|)"))) << md;
+  const std::string png =
+      dir + "/docs/figures/turtlebot3_smoke_turtlebot3_nav_eval2_success_rate.png";
   EXPECT_TRUE(fs::exists(png));
   EXPECT_TRUE(fs::exists(dir + "/docs/figures/turtlebot3_smoke_turtlebot3_nav_return.svg"));
   if (!HasFailure()) fs::remove_all(dir);
@@ -75,7 +76,8 @@ TEST(ExperimentTurtleBot3, SmokePlanTrainsEvaluatesPlanarAndDynamicAndWritesTheS
 TEST(ExperimentTurtleBot3, ShippedPlanIsTheComparisonOfIssue18) {
   const fs::path here = fs::current_path();
   fs::current_path(CIMARL_SOURCE_DIR);
-  const auto r = run_cimarl("experiment configs/plans/turtlebot3.pbtxt --dry-run --out /nonexistent");
+  const auto r =
+      run_cimarl("experiment configs/plans/turtlebot3.pbtxt --dry-run --out /nonexistent");
   fs::current_path(here);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("15 runs, 15 to do, 2 at a time"), std::string::npos) << r.output;
@@ -110,8 +112,8 @@ TEST(ExperimentTurtleBot3, ExtraEvaluationsAndSpeedFieldsAreChecked) {
   };
   for (const auto& c : cases) {
     const std::string plan = dir + "/bad.pbtxt";
-    write_file_atomic(plan, head + "task { scenario: \"turtlebot3_nav\" episodes: 10 " + c.task +
-                                " }\n" + entry);
+    write_file_atomic(
+        plan, head + "task { scenario: \"turtlebot3_nav\" episodes: 10 " + c.task + " }\n" + entry);
     const auto r = run_cimarl("experiment " + plan + " --dry-run");
     EXPECT_EQ(r.exit_code, 2) << c.task << "\n" << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.expect << "\n" << r.output;
