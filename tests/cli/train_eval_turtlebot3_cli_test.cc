@@ -4,6 +4,7 @@
 // that would change what the checkpoint is refused naming the field.
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -119,6 +120,48 @@ TEST(TurtleBot3CliConfigs, MaddpgConfigTrains) {
                             " --episodes 4 --out " + dir + kQuickNav);
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find(" episodes, "), std::string::npos) << r.output;
+  std::filesystem::remove_all(dir);
+}
+
+// The heading controller is evaluated on a run's own test episodes (no policy loaded).
+TEST_F(TurtleBot3Cli, EvalOfTheHeadingControllerOnTheRunsEpisodes) {
+  ASSERT_EQ(train_.exit_code, 0) << train_.output;
+  const auto r = run_cimarl("eval " + run_dir() + " --controller heading --episodes 24 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("controller heading on turtlebot3_nav"), std::string::npos) << r.output;
+  const auto j = nlohmann::json::parse(last_line(r.output));
+  EXPECT_EQ(j["algorithm"], "controller:heading");
+  EXPECT_GT(j["success_rate"].get<double>(), 0.5);  // it steers at its goal
+  const auto bad = run_cimarl("eval " + run_dir() + " --controller wander --episodes 2");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("controller 'wander': scenario 'turtlebot3_nav' has only: heading"),
+            std::string::npos)
+      << bad.output;
+}
+
+double success_of(const testing::RunResult& r) {
+  return nlohmann::json::parse(last_line(r.output))["success_rate"].get<double>();
+}
+
+// The task's settings learn (configs/ddpg_turtlebot3_nav.pbtxt as it is, 600 episodes, about
+// 170,000 env steps, 20-30 s of one core; at 450 episodes: 0.247 against 0.033): the greedy policy reaches clearly more goals than the run's untrained
+// policy on the same 50 test episodes. A behavioural check; it can fail.
+TEST(TurtleBot3Learning, TheGreedyPolicyBeatsTheUntrainedOneOnTheSameEpisodes) {
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("cimarl_cli_tb3_learns_" + std::to_string(::getpid())))
+                              .string();
+  std::filesystem::remove_all(dir);
+  const auto train = run_cimarl("train " + config_path("ddpg_turtlebot3_nav.pbtxt") +
+                                " --episodes 600 --seed 7 --out " + dir +
+                                " --set train.eval_every_episodes=0 --no-progress");
+  ASSERT_EQ(train.exit_code, 0) << train.output;
+  const auto trained = run_cimarl("eval " + dir + " --episodes 50 --json");
+  const auto untrained = run_cimarl("eval " + dir + " --untrained --episodes 50 --json");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  ASSERT_EQ(untrained.exit_code, 0) << untrained.output;
+  std::printf("greedy success after 600 episodes: %.3f, untrained: %.3f\n", success_of(trained),
+              success_of(untrained));
+  EXPECT_GT(success_of(trained), success_of(untrained) + 0.2);
   std::filesystem::remove_all(dir);
 }
 
