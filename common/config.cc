@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -12,6 +11,7 @@
 #include <google/protobuf/io/tokenizer.h>
 #include <google/protobuf/text_format.h>
 
+#include "common/files.h"
 #include "common/random_streams.h"
 
 namespace cimarl {
@@ -42,11 +42,13 @@ config::ExperimentConfig parse_config_text(const std::string& text, const std::s
 }
 
 config::ExperimentConfig load_config_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot open config file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_config_text(ss.str(), path);
+  std::string text;
+  try {
+    text = read_file_limited(path, kMaxConfigBytes, "config file");
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(e.what());
+  }
+  return parse_config_text(text, path);
 }
 
 void apply_override(config::ExperimentConfig& cfg, const std::string& assignment) {

@@ -36,7 +36,11 @@ class FirstParseError : public google::protobuf::io::ErrorCollector {
 // Parses a text-format ExperimentConfig. `origin` names the source in error messages.
 config::ExperimentConfig parse_config_text(const std::string& text, const std::string& origin);
 
-// Reads and parses a configs/*.pbtxt file.
+// The largest config file read (the shipped ones are about 1 KiB).
+constexpr size_t kMaxConfigBytes = 1 << 20;
+
+// Reads and parses a configs/*.pbtxt file: a non-empty regular file of at most
+// kMaxConfigBytes (a folder, FIFO, device or empty file is refused naming the path).
 config::ExperimentConfig load_config_file(const std::string& path);
 
 // Applies one `field.path=value` override (e.g. `train.batch_size=256`).

@@ -1,6 +1,13 @@
 #include "common/config.h"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+
 #include <gtest/gtest.h>
+
+#include "common/files.h"
 
 namespace cimarl {
 namespace {
@@ -139,6 +146,33 @@ TEST(Config, TextRoundTrip) {
   const auto back = parse_config_text(to_text(cfg), "roundtrip");
   EXPECT_EQ(back.train().batch_size(), 77);
   EXPECT_EQ(back.seed(), 9u);
+}
+
+// `train /tmp` ran the built-in defaults and `train /dev/zero` read until memory ran out:
+// a config path must be a non-empty regular file of at most kMaxConfigBytes.
+TEST(Config, ConfigPathThatIsNotAConfigFileIsRefused) {
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("cimarl_config_paths_" + std::to_string(::getpid())))
+                              .string();
+  std::filesystem::remove_all(dir);
+  make_dirs(dir);
+  const std::string fifo = dir + "/fifo.pbtxt", empty = dir + "/empty.pbtxt",
+                    big = dir + "/big.pbtxt";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  write_file_atomic(empty, "");
+  write_file_atomic(big, "# " + std::string(kMaxConfigBytes, 'x') + "\n");
+  const std::pair<std::string, std::string> cases[] = {
+      {dir, dir + ": a directory, not a regular file (config file)"},
+      {fifo, fifo + ": a FIFO, not a regular file"},
+      {"/dev/zero", "/dev/zero: a device, not a regular file"},
+      {empty, empty + ": empty config file"},
+      {big, "larger than the limit of 1048576"},
+  };
+  for (const auto& [path, message] : cases) {
+    const std::string msg = error_of([&] { load_config_file(path); });
+    EXPECT_NE(msg.find(message), std::string::npos) << path << ": " << msg;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
