@@ -12,18 +12,29 @@ namespace {
 // The name every range check carries, looked for by require_range_checks.
 constexpr const char* kRangeCheck = "cimarl-range";
 
-// Parses the whole of `text` as an integer; false if it is not one (CLI11 then reports the
-// conversion error itself).
+// Parses the whole of `text` as a decimal integer in the 64-bit range: no base prefix
+// (CLI11 itself would read 0x10 as 16), no sign but '-', no spaces. False otherwise.
 bool parse_integer(const std::string& text, long long& value) {
-  if (text.empty()) return false;
+  const size_t digits = !text.empty() && text[0] == '-' ? 1 : 0;
+  if (text.size() == digits) return false;
+  for (size_t i = digits; i < text.size(); ++i) {
+    if (text[i] < '0' || text[i] > '9') return false;
+  }
   errno = 0;
   char* end = nullptr;
   value = std::strtoll(text.c_str(), &end, 10);
   return errno == 0 && end != nullptr && *end == '\0';
 }
 
+// A decimal real in the double range: digits, one sign, '.', an exponent; no hex, no
+// inf or nan (CLI11 would read those), nothing that overflows.
 bool parse_real(const std::string& text, double& value) {
   if (text.empty()) return false;
+  for (const char c : text) {
+    const bool allowed =
+        (c >= '0' && c <= '9') || c == '-' || c == '+' || c == '.' || c == 'e' || c == 'E';
+    if (!allowed) return false;
+  }
   errno = 0;
   char* end = nullptr;
   value = std::strtod(text.c_str(), &end);
@@ -42,11 +53,10 @@ CLI::Validator named(CLI::Validator v) {
 CLI::Validator integer_check(int64_t min, int64_t max, const std::string& rule) {
   return named(CLI::Validator(
       [min, max, rule](std::string& text) -> std::string {
+        // Anything but a decimal integer in range is refused here, before CLI11 converts
+        // it (it would take hex, and wrap a negative number for an unsigned option).
         long long value = 0;
-        if (!parse_integer(text, value)) {
-          // A negative number for an unsigned option would wrap around in the conversion.
-          return !text.empty() && text[0] == '-' ? refused(text, rule) : std::string();
-        }
+        if (!parse_integer(text, value)) return refused(text, rule + " (a decimal integer)");
         return value < min || value > max ? refused(text, rule) : std::string();
       },
       rule));
@@ -57,7 +67,7 @@ CLI::Validator real_check(double min, bool inclusive, const std::string& rule,
   return named(CLI::Validator(
       [min, inclusive, rule, max](std::string& text) -> std::string {
         double value = 0;
-        if (!parse_real(text, value)) return {};
+        if (!parse_real(text, value)) return refused(text, rule + " (a decimal number)");
         const bool ok =
             std::isfinite(value) && (inclusive ? value >= min : value > min) && value <= max;
         return ok ? std::string() : refused(text, rule);

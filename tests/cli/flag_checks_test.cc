@@ -68,6 +68,19 @@ TEST(CliFlags, RefusesOutOfRangeValuesBeforeStarting) {
       {"experiment plan.pbtxt --jobs 0", "--jobs: 0 is not allowed, must be in 1..64"},
       {"render " + out + " --out " + out + " --width 10",
        "--width: 10 is not allowed, must be >= 100"},
+      // Hex, other bases and values beyond 64 bits go through the same checks (CLI11 alone
+      // would read 0x0 as 0 and 0x10 as 16).
+      {"train " + kConfig + " --out " + out + " --episodes 0x0",
+       "--episodes: 0x0 is not allowed, must be >= 1 (a decimal integer)"},
+      {"launch " + kConfig + " --out " + out + " --workers 0x10",
+       "--workers: 0x10 is not allowed, must be >= 1 (a decimal integer)"},
+      {"train " + kConfig + " --out " + out + " --seed 99999999999999999999",
+       "--seed: 99999999999999999999 is not allowed, must be >= 0 (a decimal integer)"},
+      {"eval " + out + " --seed 0b11", "--seed: 0b11 is not allowed, must be >= 0"},
+      {"launch " + kConfig + " --out " + out + " --grace 0x1p3",
+       "--grace: 0x1p3 is not allowed, must be > 0 (a decimal number)"},
+      {"launch " + kConfig + " --out " + out + " --grace 1e999",
+       "--grace: 1e999 is not allowed, must be > 0 (a decimal number)"},
   };
   for (const Refusal& r : refusals) {
     const auto result = run_cimarl(r.args);
