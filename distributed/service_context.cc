@@ -3,11 +3,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <ctime>
 #include <stdexcept>
 
 #include "common/algorithm_info.h"
 #include "common/dds/error.h"
+#include "common/files.h"
 #include "sim/env.h"
 
 namespace cimarl {
@@ -53,7 +55,9 @@ std::string generate_run_id(const config::ExperimentConfig& cfg) {
   char stamp[32];
   const std::time_t now = std::time(nullptr);
   std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::localtime(&now));
-  return cfg.algorithm() + "-" + stamp + "-" + std::to_string(::getpid());
+  char random[24];
+  std::snprintf(random, sizeof(random), "%016llx", static_cast<unsigned long long>(random_u64()));
+  return cfg.algorithm() + "-" + stamp + "-" + std::to_string(::getpid()) + "-" + random;
 }
 
 dds::EndpointOptions reader_options(const config::ExperimentConfig& cfg, dds::TopicKind kind) {

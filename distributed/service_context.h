@@ -35,7 +35,8 @@ struct ServiceContext {
 // Throws std::invalid_argument when dds.run_id is empty or a service field is out of range.
 ServiceContext make_service_context(const config::ExperimentConfig& cfg);
 
-// A run id unique on this host and time ("<algo>-<yyyymmdd-hhmmss>-<pid>").
+// A run id unique on this host and time, and not guessable from them
+// ("<algo>-<yyyymmdd-hhmmss>-<pid>-<16 hex digits from getrandom>").
 std::string generate_run_id(const config::ExperimentConfig& cfg);
 
 // The options of a role's reader of `kind`: its resource limits from the config's limits.*
