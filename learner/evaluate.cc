@@ -97,15 +97,35 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
 std::string to_json(const EvalResult& r) {
   std::ostringstream os;
   os.precision(6);
+  std::vector<std::string> non_finite;
+  // JSON has no inf or nan: such a value is written null and its key listed in "non_finite".
+  auto number = [&](const std::string& key, double v) {
+    os << ", \"" << key << "\": ";
+    if (std::isfinite(v)) {
+      os << v;
+    } else {
+      os << "null";
+      non_finite.push_back(key);
+    }
+  };
   os << "{\"scenario\": \"" << r.scenario << "\", \"algorithm\": \"" << r.algorithm
      << "\", \"episodes\": " << r.episodes;
   for (const MetricStat& m : r.metrics) {
-    os << ", \"" << m.name << "_mean\": " << m.mean << ", \"" << m.name << "_std\": " << m.std;
+    number(m.name + "_mean", m.mean);
+    number(m.name + "_std", m.std);
   }
   for (const char* bare : kBareMetrics) {
-    if (const MetricStat* m = r.metric(bare)) os << ", \"" << bare << "\": " << m->mean;
+    if (const MetricStat* m = r.metric(bare)) number(bare, m->mean);
   }
-  os << ", \"return_mean\": " << r.return_mean << "}";
+  number("return_mean", r.return_mean);
+  if (!non_finite.empty()) {
+    os << ", \"non_finite\": [";
+    for (size_t i = 0; i < non_finite.size(); ++i)
+      os << (i ? ", \"" : "\"") << non_finite[i] << "\"";
+    os << "], \"note\": \"the values listed in non_finite were inf or nan (the policy's "
+          "outputs or the episodes' metrics are not finite); written as null\"";
+  }
+  os << "}";
   return os.str();
 }
 

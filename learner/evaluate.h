@@ -49,7 +49,8 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
 // metric M of the scenario (coverage_mean, coverage_std, distance_mean, distance_std for
 // the particle tasks; success_rate_mean ... steps_to_goal_std for turtlebot3_nav), then, for
 // turtlebot3_nav, success_rate and collision_rate (the means again, by SCENARIOS.md's
-// names), then return_mean.
+// names), then return_mean. A value that is inf or nan is written null (JSON has neither)
+// and its key listed in "non_finite", with a "note" saying why.
 std::string to_json(const EvalResult& r);
 
 // "coverage 0.512 +- 0.100, distance 1.234 +- 0.456, return -12.345": the metrics and the

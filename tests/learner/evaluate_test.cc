@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "learner/algorithm.h"
 #include "tests/support/varied_length_env.h"
@@ -130,6 +131,34 @@ TEST(Evaluate, ParticleJsonKeepsItsKeysInOrder) {
     at = found;
   }
   EXPECT_EQ(describe_metrics(r).rfind("coverage ", 0), 0u) << describe_metrics(r);
+}
+
+// JSON has no inf or nan: such a value is null and named in "non_finite", so the line stays
+// valid JSON for every reader (report, experiment).
+TEST(Evaluate, JsonWritesNonFiniteValuesAsNullAndSaysWhich) {
+  EvalResult r;
+  r.scenario = "simple_spread";
+  r.algorithm = "maddpg";
+  r.episodes = 3;
+  r.metrics = {{"coverage", 0.5, std::nan("")}, {"distance", HUGE_VAL, 0.25}};
+  r.return_mean = -HUGE_VAL;
+  const std::string json = to_json(r);
+  for (const char* bad : {": inf", ": -inf", ": nan", ": -nan"}) {
+    EXPECT_EQ(json.find(bad), std::string::npos) << json;
+  }
+  const nlohmann::json j = nlohmann::json::parse(json);  // throws on invalid JSON
+  EXPECT_EQ(j["coverage_mean"].get<double>(), 0.5);
+  EXPECT_TRUE(j["coverage_std"].is_null());
+  EXPECT_TRUE(j["distance_mean"].is_null());
+  EXPECT_EQ(j["distance_std"].get<double>(), 0.25);
+  EXPECT_TRUE(j["return_mean"].is_null());
+  EXPECT_EQ(j["non_finite"],
+            nlohmann::json::array({"coverage_std", "distance_mean", "return_mean"}));
+  EXPECT_NE(j["note"].get<std::string>().find("inf or nan"), std::string::npos);
+
+  r.metrics = {{"coverage", 0.5, 0.1}};
+  r.return_mean = 1;
+  EXPECT_FALSE(nlohmann::json::parse(to_json(r)).contains("non_finite"));
 }
 
 }  // namespace
