@@ -11,10 +11,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <fstream>
 #include <map>
@@ -155,7 +157,7 @@ void Launcher::spawn(Child& c) {
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) _exit(1);
     setpgid(0, 0);
-    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW, 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);
       dup2(fd, STDERR_FILENO);
@@ -457,14 +459,19 @@ int Launcher::run() {
   start_s_ = last_progress_s_ = monotonic_seconds();
   for (Child& c : children_) spawn(c);
 
-  std::FILE* jsonl = std::fopen((run_dir_ + "/status.jsonl").c_str(), "a");
-  if (jsonl == nullptr) throw std::runtime_error(run_dir_ + "/status.jsonl: cannot open");
+  const std::string jsonl_path = run_dir_ + "/status.jsonl";
+  const int jsonl_fd =
+      open(jsonl_path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
+  std::FILE* jsonl = jsonl_fd < 0 ? nullptr : fdopen(jsonl_fd, "a");
+  if (jsonl == nullptr)
+    throw std::runtime_error(jsonl_path + ": cannot open: " + std::strerror(errno));
   double next_line = monotonic_seconds() + 1.0;
   bool reached = false;
   auto write_line = [&](bool final_line) {
     const nlohmann::json s = combined();
-    std::fprintf(jsonl, "%s\n", s.dump().c_str());
-    std::fflush(jsonl);
+    if (std::fprintf(jsonl, "%s\n", s.dump().c_str()) < 0 || std::fflush(jsonl) != 0) {
+      throw std::runtime_error(jsonl_path + ": write failed: " + std::strerror(errno));
+    }
     print_progress(s, final_line);
     return s;
   };

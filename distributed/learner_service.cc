@@ -420,7 +420,10 @@ void LearnerService::run(const std::atomic<bool>& stop) {
   }
   checkpoint();
   publish_status();
-  if (tensorboard_ != nullptr) tensorboard_->close();
+  if (tensorboard_ != nullptr) {
+    tensorboard_->close();
+    tensorboard_->check();  // a lost event stops the role with the file named, not exit 0
+  }
   spdlog::info("learner: stopped after {} updates (weight version {})", algorithm_->updates(),
                algorithm_->policy().version());
 }

@@ -242,6 +242,7 @@ void RolloutService::write_scalars() {
               {"system/policy_version", static_cast<double>(worker_->policy().version())},
               {"system/weights_received", static_cast<double>(weights_received_)},
               {"system/worker_drops", drops}});
+  tensorboard_->check();  // an earlier event that could not be written stops the worker
   tensorboard_->add(static_cast<int64_t>(env_steps_), std::move(row));
   tensorboard_->flush();
   last_scalars_s_ = now;
@@ -269,7 +270,10 @@ void RolloutService::run(const std::atomic<bool>& stop) {
   // The rows stepped since the last message are published too (bounded: replay may be gone).
   if (pending_count_ > 0 && transitions_writer_.matched_readers() > 0) publish_pending(stop, 5);
   publish_status();
-  if (tensorboard_ != nullptr) tensorboard_->close();
+  if (tensorboard_ != nullptr) {
+    tensorboard_->close();
+    tensorboard_->check();
+  }
 }
 
 RolloutCounters RolloutService::counters() const {

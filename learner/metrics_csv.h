@@ -6,7 +6,6 @@
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -25,7 +24,8 @@ struct EpisodeSummary {
 
 class MetricsCsv {
  public:
-  // Opens `path` for appending; throws std::runtime_error naming it on failure.
+  // Opens `path` for appending (never through a symbolic link); throws std::runtime_error
+  // naming it on failure.
   // `episode_metrics`: the scenario's metric names; `columns`: the algorithm's metrics.
   MetricsCsv(const std::string& path, const std::vector<std::string>& episode_metrics,
              const std::vector<Metric>& columns);
@@ -33,14 +33,18 @@ class MetricsCsv {
   MetricsCsv(const MetricsCsv&) = delete;
   MetricsCsv& operator=(const MetricsCsv&) = delete;
 
-  // Appends one row and flushes it, so a killed process loses no written row. Throws
-  // std::invalid_argument when s.metrics does not hold one value per episode metric.
+  // Appends one row in one write(2), unbuffered, so a killed process loses no written row.
+  // Throws std::invalid_argument when s.metrics does not hold one value per episode metric,
+  // std::runtime_error naming the file when the write fails (disk full, file size limit):
+  // the part of the row written is taken back first, so the file never ends in a torn row.
   void write(const EpisodeSummary& s, const std::vector<Metric>& metrics);
 
  private:
+  void append_line(const std::string& line);
+
   std::string path_;
   size_t n_episode_metrics_ = 0;
-  std::FILE* file_ = nullptr;
+  int fd_ = -1;
 };
 
 }  // namespace cimarl

@@ -194,7 +194,11 @@ void Trainer::run(int64_t total_episodes) {
     }
   }
   if (logged_episodes_ > 0) log_metrics(true);
-  tensorboard_.reset();  // closes: everything queued is on disk
+  if (tensorboard_ != nullptr) {
+    tensorboard_->close();  // everything queued is on disk, or the run stops naming the file
+    tensorboard_->check();
+    tensorboard_.reset();
+  }
   if (opt_.progress) print_progress(true);
   if (opt_.write_files) save(true);
 }
@@ -214,6 +218,7 @@ void Trainer::log_metrics(bool /*force*/) {
 
 void Trainer::write_tensorboard_row(const EpisodeSummary& s) {
   if (tensorboard_ == nullptr) return;
+  tensorboard_->check();  // an earlier row that could not be written stops the run
   const std::vector<std::string>& names = worker_->env().spec().metric_names;
   const double dt = std::max(1e-9, s.wall_s - last_row_s_);
   std::vector<Scalar> row;

@@ -1,6 +1,10 @@
 #include "common/tensorboard/event_writer.h"
 
+#include <fcntl.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <chrono>
 #include <stdexcept>
@@ -36,8 +40,14 @@ EventFileWriter::EventFileWriter(const std::string& dir, size_t queue_capacity)
     : capacity_(queue_capacity) {
   make_dirs(dir);
   path_ = dir + "/" + event_file_name();
-  file_ = std::fopen(path_.c_str(), "wb");
-  if (file_ == nullptr) throw std::runtime_error(path_ + ": cannot create the event file");
+  // Never through a symbolic link planted at the (predictable) name.
+  const int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0644);
+  file_ = fd < 0 ? nullptr : ::fdopen(fd, "wb");
+  if (file_ == nullptr) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    throw std::runtime_error(path_ + ": cannot create the event file: " + why);
+  }
   tensorboard::Event first;
   first.set_wall_time(wall_seconds());
   first.set_file_version(kFileVersion);
@@ -85,8 +95,8 @@ void EventFileWriter::close() {
   wake_.notify_one();
   if (thread_.joinable()) thread_.join();
   if (file_ != nullptr) {
-    if (std::fflush(file_) != 0) ++write_errors_;
-    std::fclose(file_);
+    if (std::fflush(file_) != 0) note_write_error("flush");
+    if (std::fclose(file_) != 0) note_write_error("close");
     file_ = nullptr;
   }
   if (dropped_ > 0 || write_errors_ > 0) {
@@ -95,10 +105,25 @@ void EventFileWriter::close() {
   }
 }
 
-void EventFileWriter::write_bytes(const std::string& bytes) {
-  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size()) {
-    if (write_errors_++ == 0) spdlog::warn("{}: write failed; TensorBoard events lost", path_);
+void EventFileWriter::note_write_error(const char* what) {
+  const std::string why = std::strerror(errno);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (write_errors_++ == 0) {
+    first_error_ = path_ + ": " + what + " failed: " + why;
+    spdlog::warn("{}; TensorBoard events lost", first_error_);
   }
+}
+
+void EventFileWriter::check() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (write_errors_ > 0) {
+    throw std::runtime_error(first_error_ + " (" + std::to_string(write_errors_.load()) +
+                             " write errors)");
+  }
+}
+
+void EventFileWriter::write_bytes(const std::string& bytes) {
+  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size()) note_write_error("write");
 }
 
 void EventFileWriter::write_loop() {
@@ -135,7 +160,7 @@ void EventFileWriter::write_loop() {
     batch.clear();
     // Whole records in one write: the file never ends inside one unless the process dies.
     if (!bytes.empty()) write_bytes(bytes);
-    if (flush && std::fflush(file_) != 0) ++write_errors_;
+    if (flush && std::fflush(file_) != 0) note_write_error("flush");
     if (closing) return;
   }
 }

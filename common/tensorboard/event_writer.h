@@ -41,6 +41,10 @@ class EventFileWriter {
   // Writes everything queued, flushes, joins the thread, closes the file. Idempotent.
   void close();
 
+  // Throws std::runtime_error naming the file and the first failed write, flush or close
+  // (disk full, file size limit) if there was one: callers stop the run with it.
+  void check() const;
+
   const std::string& path() const { return path_; }
   uint64_t dropped() const { return dropped_.load(); }
   uint64_t write_errors() const { return write_errors_.load(); }
@@ -54,15 +58,17 @@ class EventFileWriter {
   };
   void write_loop();
   void write_bytes(const std::string& bytes);
+  void note_write_error(const char* what);
 
   std::string path_;
   std::FILE* file_ = nullptr;
   size_t capacity_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<Pending> queue_;
   bool closing_ = false;
   std::atomic<uint64_t> dropped_{0}, write_errors_{0};
+  std::string first_error_;  // guarded by mutex_
   std::thread thread_;
 };
 

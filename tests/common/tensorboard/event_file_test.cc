@@ -1,7 +1,11 @@
 // The event-file writer and reader together: a round trip through the writer thread, the
 // file name, reading while the writer is still open (what a crash leaves), truncation and
 // corruption found by the reader.
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
 
 #include <chrono>
 #include <filesystem>
@@ -118,6 +122,37 @@ TEST(Tags, MetricsGoUnderTheirGroup) {
   EXPECT_EQ(metric_tag("intrinsic/global_raw"), "explore/global_raw");
   EXPECT_EQ(metric_tag("intrinsic/gcam_entropy"), "explore/gcam_entropy");
   EXPECT_EQ(metric_tag("eval/coverage"), "eval/coverage");
+}
+
+// A write error (here a file size limit with SIGXFSZ ignored) is not only counted: check()
+// throws naming the file, so a caller stops the run instead of exiting 0 with lost events.
+// In a child: events past a 4 KiB file size limit, then check(); exits 3 with its message.
+void write_past_a_size_limit(const std::string& dir) {
+  std::signal(SIGXFSZ, SIG_IGN);
+  EventFileWriter w(dir);
+  const rlimit limit{4096, 4096};
+  setrlimit(RLIMIT_FSIZE, &limit);
+  for (int k = 0; k < 200; ++k) w.add(k, {{"train/return", 1.0 * k}, {"x/y", 2.0}});
+  w.close();
+  try {
+    w.check();
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    std::_Exit(3);
+  }
+  std::_Exit(0);
+}
+
+TEST_F(EventFile, AWriteErrorIsReportedByCheckNamingTheFile) {
+  EXPECT_EXIT(write_past_a_size_limit(dir_ + "/tb/train"), ::testing::ExitedWithCode(3),
+              "tb/train/events.out.tfevents.*failed: File too large");
+}
+
+TEST_F(EventFile, NoWriteErrorNoThrow) {
+  EventFileWriter w(dir_ + "/tb/train");
+  w.add(1, {{"train/return", 1.0}});
+  w.close();
+  EXPECT_NO_THROW(w.check());
 }
 
 }  // namespace
