@@ -11,11 +11,15 @@
 #include <string>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "cli/flag_checks.h"
 #include "cli/secure_option.h"
 #include "common/config.h"
 #include "common/dds/allocator.h"
 #include "common/dds/dds_config.h"
+#include "common/files.h"
+#include "common/run_folder.h"
 #include "distributed/launcher.h"
 #include "distributed/service_context.h"
 #include "sim/env.h"
@@ -35,6 +39,7 @@ struct LaunchArgs : LaunchOptions {
   int domain = -1;
   std::string run_id;
   int64_t episodes = -1;
+  bool overwrite = false;
 };
 
 std::string default_launch_dir(const config::ExperimentConfig& cfg) {
@@ -43,6 +48,31 @@ std::string default_launch_dir(const config::ExperimentConfig& cfg) {
   std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::localtime(&now));
   return "runs/launch_" + cfg.algorithm() + "_" + cfg.scenario() + "_seed" +
          std::to_string(cfg.seed()) + "_" + stamp;
+}
+
+// Throws when `run_dir` holds the config of another experiment (algorithm, scenario, seed,
+// env or network differ): the learner would resume its checkpoints into this one.
+void refuse_another_experiment(const std::string& run_dir, const config::ExperimentConfig& cfg) {
+  const std::string path = run_dir + "/config.pbtxt";
+  if (!std::filesystem::exists(std::filesystem::symlink_status(path))) return;
+  require_inside(run_dir, path);
+  const config::ExperimentConfig old = load_config_file(path);
+  std::string differs;
+  if (old.algorithm() != cfg.algorithm())
+    differs = "algorithm " + old.algorithm();
+  else if (old.scenario() != cfg.scenario())
+    differs = "scenario " + old.scenario();
+  else if (old.seed() != cfg.seed())
+    differs = "seed " + std::to_string(old.seed());
+  else if (old.env().SerializeAsString() != cfg.env().SerializeAsString())
+    differs = "env";
+  else if (old.network().SerializeAsString() != cfg.network().SerializeAsString())
+    differs = "network";
+  if (!differs.empty()) {
+    throw std::invalid_argument(run_dir + ": holds a run of another experiment (" + path + ": " +
+                                differs + "); pass --overwrite to move it aside to " + run_dir +
+                                ".old-<time>, or another --out");
+  }
 }
 
 void run_launch(const LaunchArgs& a, CommandContext& ctx) {
@@ -78,6 +108,14 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
   }
   const std::string run_dir =
       std::filesystem::absolute(a.out.empty() ? default_launch_dir(cfg) : a.out).string();
+  // The roles continue a run they find in --out (its checkpoints, its replay snapshot): only
+  // the same experiment's. The claim's lock is held until the launch ends.
+  if (!a.overwrite) refuse_another_experiment(run_dir, cfg);
+  const RunFolderClaim claim(run_dir,
+                             a.overwrite ? RunFolderUse::kOverwrite : RunFolderUse::kContinue);
+  if (!claim.moved_to().empty()) {
+    spdlog::warn("--overwrite: the run that was in {} moved to {}", run_dir, claim.moved_to());
+  }
   ctx.exit_code = run_launcher(checked, cfg, run_dir, g_launch_stop);
 }
 
@@ -98,7 +136,12 @@ void register_launch_command(CLI::App& app, CommandContext& ctx) {
       ->capture_default_str()
       ->check(at_least(1));
   cmd->add_option("--out", a->out,
-                  "Run directory (default runs/launch_<algo>_<scenario>_seed<S>_<time>)");
+                  "Run directory (default runs/launch_<algo>_<scenario>_seed<S>_<time>); a run "
+                  "of the same experiment in it is continued, another's refused; locked while "
+                  "the launch runs");
+  cmd->add_flag("--overwrite", a->overwrite,
+                "Start a new run in --out: a run already in it is moved aside to "
+                "<out>.old-<time>");
   cmd->add_option("--episodes", a->episodes,
                   "Stop when the workers' episodes reach this (default train.episodes)")
       ->check(at_least(1));

@@ -2,6 +2,8 @@
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -10,6 +12,7 @@
 #include "cli/commands.h"
 #include "cli/flag_checks.h"
 #include "common/config.h"
+#include "common/run_folder.h"
 #include "learner/checkpoint.h"
 #include "learner/evaluate.h"
 #include "learner/trainer.h"
@@ -29,6 +32,7 @@ struct TrainArgs {
   int64_t seed = -1;
   int64_t episodes = -1;
   bool no_progress = false;
+  bool overwrite = false;
 };
 
 struct EvalArgs {
@@ -59,10 +63,16 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
   opt.progress = !a.no_progress;
   opt.stop = &g_stop;
   std::unique_ptr<Trainer> trainer;
+  std::unique_ptr<RunFolderClaim> claim;  // held until the run ends: one writer per folder
   config::ExperimentConfig cfg;
   if (!a.resume.empty()) {
     if (!a.config.empty())
       throw std::invalid_argument("give either CONFIG or --resume DIR, not both");
+    if (a.overwrite) throw std::invalid_argument("--overwrite starts a new run: not with --resume");
+    if (!std::filesystem::is_directory(a.resume)) {
+      throw std::invalid_argument("--resume " + a.resume + ": no such run directory");
+    }
+    claim = std::make_unique<RunFolderClaim>(a.resume, RunFolderUse::kContinue);
     std::string used;
     const proto::Checkpoint ckpt = read_latest_checkpoint(a.resume, &used);
     cfg = config_of(ckpt, used);
@@ -82,6 +92,12 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
     validate(cfg, a.config);
     sim::check_env(cfg, a.config);
     opt.run_dir = a.out.empty() ? default_run_dir(cfg) : a.out;
+    claim = std::make_unique<RunFolderClaim>(
+        opt.run_dir, a.overwrite ? RunFolderUse::kOverwrite : RunFolderUse::kNew);
+    if (!claim->moved_to().empty()) {
+      spdlog::warn("--overwrite: the run that was in {} moved to {}", opt.run_dir,
+                   claim->moved_to());
+    }
     spdlog::info("training {} on {} (seed {}) for {} episodes into {}", cfg.algorithm(),
                  cfg.scenario(), cfg.seed(), cfg.train().episodes(), opt.run_dir);
     trainer = std::make_unique<Trainer>(cfg, opt);
@@ -160,12 +176,16 @@ void register_train_commands(CLI::App& app, CommandContext& ctx) {
   train->add_option("config", targs->config, "Experiment config (configs/*.pbtxt)");
   train->add_option("--seed", targs->seed, "Run seed (overrides the config's)")->check(at_least(0));
   train->add_option("--out", targs->out,
-                    "Run directory (default runs/<algo>_<scenario>_seed<S>_<time>)");
+                    "Run directory, missing or empty (default "
+                    "runs/<algo>_<scenario>_seed<S>_<time>); locked while the run writes it");
   train->add_option("--set", targs->sets, "Override a config field: field.path=value (repeatable)");
   train->add_option("--episodes", targs->episodes, "Training episodes (overrides train.episodes)")
       ->check(at_least(1));
   train->add_option("--resume", targs->resume,
                     "Continue the run in this directory from its latest checkpoint");
+  train->add_flag("--overwrite", targs->overwrite,
+                  "Start a new run in --out even if it holds one: the old run is moved aside to "
+                  "<out>.old-<time> (without it a non-empty --out is refused)");
   train->add_flag("--no-progress", targs->no_progress, "No live progress line");
   train->callback([targs, &ctx] { run_train(*targs, ctx); });
 

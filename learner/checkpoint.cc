@@ -93,16 +93,29 @@ std::string checkpoint_path(const std::string& run_dir, int64_t episodes) {
   return checkpoint_dir(run_dir) + "/" + name;
 }
 
+int64_t checkpoint_step(const std::string& path) {
+  const std::string name = std::filesystem::path(path).filename().string();
+  constexpr size_t kPrefix = 5, kSuffix = 3;  // "ckpt-", ".pb"
+  if (name.size() <= kPrefix + kSuffix || name.rfind("ckpt-", 0) != 0 ||
+      name.compare(name.size() - kSuffix, kSuffix, ".pb") != 0) {
+    return -1;
+  }
+  const std::string digits = name.substr(kPrefix, name.size() - kPrefix - kSuffix);
+  if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) return -1;
+  return std::stoll(digits);
+}
+
 std::vector<std::string> list_checkpoints(const std::string& run_dir) {
-  std::vector<std::string> out;
+  std::vector<std::pair<int64_t, std::string>> found;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(checkpoint_dir(run_dir), ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("ckpt-", 0) == 0 && name.size() > 3 && name.substr(name.size() - 3) == ".pb") {
-      out.push_back(entry.path().string());
-    }
+    const int64_t step = checkpoint_step(entry.path().string());
+    if (step >= 0) found.emplace_back(step, entry.path().string());
   }
-  std::sort(out.begin(), out.end());
+  std::sort(found.begin(), found.end());  // by step, not by name
+  std::vector<std::string> out;
+  out.reserve(found.size());
+  for (auto& [step, path] : found) out.push_back(std::move(path));
   return out;
 }
 
@@ -110,6 +123,11 @@ proto::Checkpoint read_latest_checkpoint(const std::string& run_dir, std::string
   const auto files = list_checkpoints(run_dir);
   std::string last_error;
   for (auto it = files.rbegin(); it != files.rend(); ++it) {
+    try {
+      require_inside(run_dir, *it);  // a link planted in the run to a file elsewhere
+    } catch (const std::runtime_error& e) {
+      throw CheckpointError(e.what());
+    }
     try {
       proto::Checkpoint ckpt = read_checkpoint(*it);
       if (path_out != nullptr) *path_out = *it;
@@ -131,11 +149,23 @@ proto::Checkpoint read_checkpoint_or_run(const std::string& path, std::string* p
   return read_checkpoint(path);
 }
 
-void prune_checkpoints(const std::string& run_dir, int keep) {
-  auto files = list_checkpoints(run_dir);
-  for (size_t i = 0; i + keep < files.size(); ++i) {
+void prune_checkpoints(const std::string& run_dir, int keep, int64_t newest) {
+  const auto files = list_checkpoints(run_dir);  // by step
+  std::vector<std::string> kept;
+  for (const std::string& file : files) {
     std::error_code ec;
-    std::filesystem::remove(files[i], ec);
+    if (newest >= 0 && checkpoint_step(file) > newest) {
+      // Past the one just written: left by the run this one resumed before (damaged ones
+      // that resume skipped); kept, they would outrank the run's own.
+      spdlog::warn("{}: removed, past the checkpoint just written (episode {})", file, newest);
+      std::filesystem::remove(file, ec);
+    } else {
+      kept.push_back(file);
+    }
+  }
+  for (size_t i = 0; i + keep < kept.size(); ++i) {
+    std::error_code ec;
+    std::filesystem::remove(kept[i], ec);
   }
 }
 

@@ -3,6 +3,7 @@
 // A truncated or corrupted file is refused with a message saying which.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -25,18 +26,22 @@ proto::Checkpoint read_checkpoint(const std::string& path);
 // Run-directory conventions: <run>/checkpoints/ckpt-<episodes, 10 digits>.pb.
 std::string checkpoint_dir(const std::string& run_dir);
 std::string checkpoint_path(const std::string& run_dir, int64_t episodes);
-// Checkpoint files of a run, oldest first.
+// The step (episodes) in a checkpoint file's name, -1 if it is not ckpt-<digits>.pb.
+int64_t checkpoint_step(const std::string& path);
+// Checkpoint files of a run, oldest first by step (the number, not the name's order).
 std::vector<std::string> list_checkpoints(const std::string& run_dir);
 
 // The newest checkpoint of a run that reads back intact; a damaged newer one is skipped
-// with a warning naming it. Throws CheckpointError when there is none.
+// with a warning naming it. Throws CheckpointError when there is none, or when a checkpoint
+// is a link that leads out of the run folder.
 // `path_out`, if not null, receives the file used.
 proto::Checkpoint read_latest_checkpoint(const std::string& run_dir, std::string* path_out);
 
 // A checkpoint file or a run directory (meaning its latest good checkpoint).
 proto::Checkpoint read_checkpoint_or_run(const std::string& path, std::string* path_out);
 
-// Removes all but the newest `keep` checkpoints of a run.
-void prune_checkpoints(const std::string& run_dir, int keep);
+// Removes all but the newest `keep` checkpoints of a run by step. With `newest` (the step
+// just written) >= 0, checkpoints past it are removed too: they are not this run's line.
+void prune_checkpoints(const std::string& run_dir, int keep, int64_t newest = -1);
 
 }  // namespace cimarl

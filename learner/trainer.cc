@@ -55,6 +55,7 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
   bool restored = false;
   if (std::filesystem::exists(snap)) {
     try {
+      require_inside(opt_.run_dir, snap);  // never a link planted in the run to elsewhere
       ReplayBuffer probe(replay_->layout(), replay_->capacity());
       probe.restore(read_file(snap), snap);
       if (probe.total_added() == ckpt.replay_total_added()) {
@@ -293,7 +294,7 @@ void Trainer::save(bool with_replay) {
                       {replay_->serialize_header(), replay_->serialized_rows()});
   }
   write_checkpoint(checkpoint_path(opt_.run_dir, episodes_), make_checkpoint());
-  prune_checkpoints(opt_.run_dir, kKeepCheckpoints);
+  prune_checkpoints(opt_.run_dir, kKeepCheckpoints, episodes_);
 }
 
 }  // namespace cimarl

@@ -1,5 +1,7 @@
 // `cimarl train` and `cimarl eval` run as a user would: a short run end to end, resume,
 // and every kind of bad input refused with a message naming what is wrong.
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -130,6 +132,84 @@ TEST_F(TrainEvalCli, DamagedCheckpointsAreRefused) {
   EXPECT_NE(r.output.find("corrupted"), std::string::npos) << r.output;
   r = run_cimarl("eval " + dir_ + "/nothing_here");
   EXPECT_EQ(r.exit_code, 2);
+}
+
+// A run folder is one run's: a new run refuses a folder holding another (it pruned its own
+// newest checkpoint, and eval read the other's), --overwrite moves the old run aside, and a
+// folder in use by another process (its run.lock held) is refused even to --resume.
+TEST_F(TrainEvalCli, ARunFolderIsOneRuns) {
+  const std::string src = std::string(CIMARL_SOURCE_DIR) + "/configs/";
+  const std::string run = dir_ + "/run";
+  auto r =
+      run_cimarl("train " + src + "maddpg_simple_spread.pbtxt --episodes 20 --out " + run + kQuick);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_cimarl("train " + src + "cimaddpg_sparse_spread.pbtxt --episodes 10 --out " + run +
+                 kQuick);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(run + ": holds another run"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--overwrite"), std::string::npos) << r.output;
+  EXPECT_NE(read_file(run + "/config.pbtxt").find("maddpg"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(run + "/checkpoints/ckpt-0000000020.pb"));
+
+  r = run_cimarl("train " + src + "cimaddpg_sparse_spread.pbtxt --episodes 10 --overwrite --out " +
+                 run + kQuick);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("moved to " + run + ".old-"), std::string::npos) << r.output;
+  EXPECT_NE(read_file(run + "/config.pbtxt").find("cimaddpg"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(run + "/checkpoints/ckpt-0000000020.pb"));
+  EXPECT_TRUE(std::filesystem::exists(run + "/checkpoints/ckpt-0000000010.pb"));
+  int old_runs = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir_)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("run.old-", 0) != 0) continue;
+    ++old_runs;
+    EXPECT_TRUE(std::filesystem::exists(entry.path() / "checkpoints/ckpt-0000000020.pb"));
+  }
+  EXPECT_EQ(old_runs, 1);
+
+  // Another writer holds the folder: refused, nothing written.
+  const int fd = ::open((run + "/run.lock").c_str(), O_RDWR);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  r = run_cimarl("train --resume " + run + " --episodes 20 --no-progress");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(run + ": in use by another run"), std::string::npos) << r.output;
+  r = run_cimarl("train " + src + "maddpg_simple_spread.pbtxt --overwrite --out " + run + kQuick);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("in use by another run"), std::string::npos) << r.output;
+  ::close(fd);
+  EXPECT_FALSE(std::filesystem::exists(run + "/checkpoints/ckpt-0000000020.pb"));
+  r = run_cimarl("train --resume " + run + " --episodes 20 --no-progress");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
+// `train /tmp` ran the built-in defaults: a folder, FIFO or device as CONFIG is refused.
+TEST_F(TrainEvalCli, AConfigPathThatIsNotAFileIsRefused) {
+  auto r = run_cimarl("train " + dir_ + " --episodes 1 --no-progress --out " + dir_ + "/x");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(dir_ + ": a directory, not a regular file (config file)"),
+            std::string::npos)
+      << r.output;
+  r = run_cimarl("train /dev/zero --episodes 1 --no-progress --out " + dir_ + "/x");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("/dev/zero: a device"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/x"));
+}
+
+// eval and --resume never read a checkpoint through a link that leaves the run folder.
+TEST_F(TrainEvalCli, CheckpointLinksOutOfTheRunAreRefused) {
+  const std::string cfg = std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt";
+  const std::string run = dir_ + "/run", other = dir_ + "/other";
+  ASSERT_EQ(run_cimarl("train " + cfg + " --episodes 10 --out " + other + kQuick).exit_code, 0);
+  make_dirs(run + "/checkpoints");
+  std::filesystem::create_symlink(other + "/checkpoints/ckpt-0000000010.pb",
+                                  run + "/checkpoints/ckpt-0000000010.pb");
+  auto r = run_cimarl("eval " + run + " --episodes 5");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("leads out of " + run), std::string::npos) << r.output;
+  r = run_cimarl("train --resume " + run + " --episodes 20 --no-progress");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("leads out of " + run), std::string::npos) << r.output;
 }
 
 TEST_F(TrainEvalCli, EveryCommandHasHelp) {

@@ -140,5 +140,47 @@ TEST(Checkpoint, LatestSkipsADamagedNewestFile) {
   std::filesystem::remove_all(run);
 }
 
+// Pruning orders by step, not by name: ckpt-99999999999.pb (11 digits) is newer than
+// ckpt-0000000500.pb; and checkpoints past the one just written (left by a run resumed from
+// an earlier one) go, so the run's own newest is never the one removed.
+TEST(Checkpoint, PruneKeepsTheNewestBySteps) {
+  const std::string run = temp_dir("ckpt_prune");
+  make_dirs(checkpoint_dir(run));
+  const std::string wide = checkpoint_dir(run) + "/ckpt-99999999999.pb";
+  for (const int64_t step : {100, 500, 900}) write_file_atomic(checkpoint_path(run, step), "c");
+  write_file_atomic(wide, "c");
+  EXPECT_EQ(list_checkpoints(run),
+            (std::vector<std::string>{checkpoint_path(run, 100), checkpoint_path(run, 500),
+                                      checkpoint_path(run, 900), wide}));
+  prune_checkpoints(run, 2);
+  EXPECT_EQ(list_checkpoints(run), (std::vector<std::string>{checkpoint_path(run, 900), wide}));
+
+  // A run resumed at 300 (the later ones damaged) writes 400: 400 is kept, 900 and the wide
+  // one go.
+  for (const int64_t step : {200, 300, 400}) write_file_atomic(checkpoint_path(run, step), "c");
+  prune_checkpoints(run, 2, 400);
+  EXPECT_EQ(list_checkpoints(run),
+            (std::vector<std::string>{checkpoint_path(run, 300), checkpoint_path(run, 400)}));
+  std::filesystem::remove_all(run);
+}
+
+// A checkpoint that is a link to a file outside the run is refused, not read.
+TEST(Checkpoint, LatestRefusesALinkThatLeavesTheRun) {
+  const std::string run = temp_dir("ckpt_link");
+  const std::string outside = temp_dir("ckpt_link_outside");
+  auto a = make_algorithm(small_config("maddpg"), kLayout);
+  write_checkpoint(outside + "/elsewhere.pb", checkpoint_of(*a));
+  make_dirs(checkpoint_dir(run));
+  std::filesystem::create_symlink(outside + "/elsewhere.pb", checkpoint_path(run, 100));
+  try {
+    read_latest_checkpoint(run, nullptr);
+    FAIL() << "a link out of the run was read";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("leads out of " + run), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(run);
+  std::filesystem::remove_all(outside);
+}
+
 }  // namespace
 }  // namespace cimarl

@@ -4,6 +4,7 @@
 // weight version). Assertions are on the counters launch writes to status.jsonl.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -196,6 +197,41 @@ TEST(SystemLaunch, GivesUpOnALearnerThatCannotStart) {
   EXPECT_EQ(children["learner"].get<int>(), -1);
   EXPECT_EQ(children["workers"][0].get<int>(), -1);
   std::filesystem::remove_all(run);
+}
+
+// A launch continues a run of its own experiment in --out, but refuses one of another (its
+// learner would resume the other's checkpoints) and a folder another process holds, before
+// any child starts; --overwrite moves the other run aside.
+TEST(SystemLaunch, RefusesAFolderOfAnotherExperimentOrInUse) {
+  const std::string run = temp_dir("launch_foreign");
+  write_file_atomic(run + "/config.pbtxt", read_file(std::string(CIMARL_SOURCE_DIR) +
+                                                     "/configs/cimaddpg_sparse_spread.pbtxt"));
+  const std::vector<std::string> args = launch_argv(run, test_domain(8), 1, {});
+  {
+    LaunchProcess launch(args, run + ".out");
+    EXPECT_EQ(launch.wait_exit(seconds(60)), 2);
+  }
+  std::string out = read_file(run + ".out");
+  EXPECT_NE(out.find(run + ": holds a run of another experiment (" + run +
+                     "/config.pbtxt: algorithm cimaddpg)"),
+            std::string::npos)
+      << out;
+  EXPECT_FALSE(std::filesystem::exists(run + "/logs")) << "a child was started";
+
+  std::filesystem::remove(run + "/config.pbtxt");
+  const int fd = ::open((run + "/run.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  {
+    LaunchProcess launch(args, run + ".out");
+    EXPECT_EQ(launch.wait_exit(seconds(60)), 2);
+  }
+  ::close(fd);
+  out = read_file(run + ".out");
+  EXPECT_NE(out.find(run + ": in use by another run"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(run + "/logs")) << "a child was started";
+  std::filesystem::remove_all(run);
+  std::filesystem::remove(run + ".out");
 }
 
 }  // namespace
