@@ -105,6 +105,7 @@ RoleScalars read_role(const std::string& role, const std::string& dir,
   r.role = role;
   std::map<std::string, size_t> index;
   for (const std::string& file : list_event_files(dir)) {
+    require_inside(dir, file);
     r.files.push_back(file);
     const EventFileContents c = read_event_file(file);
     if (c.status != tfrecord::ScanStatus::kComplete) {
@@ -158,8 +159,10 @@ MetricsTable read_metrics_csv(const std::string& path, std::vector<std::string>*
   if (lines.empty()) throw std::runtime_error(path + ": empty (no header line)");
   t.columns = split_cells(lines[0]);
   if (t.columns.empty() || t.columns[0] != "episode") {
-    throw std::runtime_error(where(path, 1) + ": header starts with '" + lines[0].substr(0, 40) +
-                             "', expected 'episode,...'");
+    // The content is not quoted: the file may be anything a link pointed to.
+    throw std::runtime_error(where(path, 1) +
+                             ": not a metrics.csv header (its first cell is "
+                             "not 'episode')");
   }
   std::vector<std::string> texts;
   for (size_t i = 1; i < lines.size(); ++i) {
@@ -175,7 +178,7 @@ MetricsTable read_metrics_csv(const std::string& path, std::vector<std::string>*
     for (size_t c = 0; problem.empty() && c < cells.size(); ++c) {
       const std::optional<double> v = parse_number(cells[c]);
       if (!v) {
-        problem = "column " + t.columns[c] + " = '" + cells[c] + "' is not a number";
+        problem = "column " + t.columns[c] + " is not a number";  // the cell is not quoted
       } else {
         row.push_back(*v);
       }
@@ -216,8 +219,7 @@ StatusLog read_status_jsonl(const std::string& path, std::vector<std::string>* n
         notes->push_back(where(path, i + 1) + ": incomplete last line skipped");
         break;
       }
-      throw std::runtime_error(where(path, i + 1) + ": not a JSON object: '" +
-                               lines[i].substr(0, 60) + "'");
+      throw std::runtime_error(where(path, i + 1) + ": not a JSON object");
     }
     std::vector<std::pair<std::string, double>> values;
     flatten(j, "", &values);
@@ -261,6 +263,7 @@ std::vector<RoleScalars> read_tensorboard(const std::string& tb_dir,
   std::sort(roles.begin(), roles.end());
   std::vector<RoleScalars> out;
   for (const std::string& role : roles) {
+    require_inside(tb_dir, tb_dir + "/" + role);
     RoleScalars r = read_role(role, tb_dir + "/" + role, notes);
     if (!r.files.empty()) out.push_back(std::move(r));
   }
@@ -281,6 +284,17 @@ RunData load_run(const std::string& dir_in) {
     throw std::invalid_argument(dir +
                                 ": not a run directory (none of config.pbtxt, metrics.csv, "
                                 "status.jsonl, tb/, checkpoints/ is in it)");
+  }
+  // Every file read is inside the run: a link planted there to a file elsewhere (a key) is
+  // refused, never embedded in the page.
+  for (const char* name :
+       {"config.pbtxt", "metrics.csv", "status.jsonl", "eval.json", "tb", "checkpoints"}) {
+    const std::string path = dir + "/" + name;
+    if (fs::exists(fs::symlink_status(path))) require_inside(dir, path);
+  }
+  const std::string sibling_eval = dir + ".eval.json";  // written by `cimarl experiment`
+  if (fs::is_symlink(sibling_eval)) {
+    throw std::runtime_error(sibling_eval + ": a symbolic link; refused");
   }
   RunData run;
   run.dir = dir;

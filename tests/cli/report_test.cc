@@ -156,7 +156,7 @@ TEST_F(Report, BadRunDirectoriesAndArgumentsAreRefused) {
   write("csv/metrics.csv", "episode,env_steps,return\n10,250,-3.5\n20,500,abc\n30,750,-2\n");
   r = run_cimarl("report " + dir_ + "/csv");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.output.find(dir_ + "/csv/metrics.csv: line 3: column return = 'abc' is not a number"),
+  EXPECT_NE(r.output.find(dir_ + "/csv/metrics.csv: line 3: column return is not a number"),
             std::string::npos)
       << r.output;
   write("cells/metrics.csv", "episode,env_steps,return\n10,250\n");
@@ -185,6 +185,51 @@ TEST_F(Report, BadRunDirectoriesAndArgumentsAreRefused) {
   for (const char* option : {"Usage", "--out", "--eval-episodes", "--render-episodes", "--seed"}) {
     EXPECT_NE(r.output.find(option), std::string::npos) << option << ": " << r.output;
   }
+}
+
+// Links planted in a run folder: the report neither writes through one (report.html.tmp ->
+// victim) nor reads through one that leaves the folder (config.pbtxt -> a key), and no error
+// quotes what such a link points to.
+TEST_F(Report, PlantedLinksAreNeitherWrittenNorReadThrough) {
+  const std::string secret = "-----BEGIN EC PRIVATE KEY----- not for the page";
+  const std::string key = write("elsewhere/key.pem", secret + "\n");
+  const std::string victim = write("elsewhere/victim.txt", "victim\n");
+  write("run/metrics.csv", "episode,env_steps,return\n10,250,-3.5\n");
+  std::filesystem::create_symlink(victim, dir_ + "/run/report.html.tmp");
+  auto r = run_cimarl("report " + dir_ + "/run --eval-episodes 0 --render-episodes 0");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(read_file(victim), "victim\n");
+  EXPECT_FALSE(std::filesystem::is_symlink(dir_ + "/run/report.html"));
+
+  std::filesystem::create_symlink(key, dir_ + "/run/config.pbtxt");
+  r = run_cimarl("report " + dir_ + "/run --eval-episodes 0 --render-episodes 0");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(dir_ + "/run/config.pbtxt: leads out of " + dir_ + "/run"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(read_file(dir_ + "/run/report.html").find("PRIVATE KEY"), std::string::npos);
+  std::filesystem::remove(dir_ + "/run/config.pbtxt");
+
+  // A link to a file that is not the format's: the message names the file, never its bytes.
+  write("run/metrics.csv", secret + "\n");
+  r = run_cimarl("report " + dir_ + "/run --eval-episodes 0 --render-episodes 0");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("metrics.csv: line 1: not a metrics.csv header"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("PRIVATE"), std::string::npos) << r.output;
+  write("run/metrics.csv", "episode,env_steps,return\n10,250,-3.5\n");
+  write("run/status.jsonl", secret + "\n{}\n");
+  r = run_cimarl("report " + dir_ + "/run --eval-episodes 0 --render-episodes 0");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(r.output.find("PRIVATE"), std::string::npos) << r.output;
+
+  // tb/ linked out of the run.
+  std::filesystem::remove(dir_ + "/run/status.jsonl");
+  make_dirs(dir_ + "/elsewhere/tb/train");
+  std::filesystem::create_symlink(dir_ + "/elsewhere/tb", dir_ + "/run/tb");
+  r = run_cimarl("report " + dir_ + "/run --eval-episodes 0 --render-episodes 0");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("leads out of"), std::string::npos) << r.output;
 }
 
 TEST(ReportCharts, TicksAreRoundNumbersCoveringTheRange) {
