@@ -10,6 +10,7 @@
 namespace cimarl::cli {
 
 // Adds `--secure DIR` to `cmd`; the directory is stored in `dir` (empty: no security).
+// Given, it sets the umask to 077: the run's files are written 0600, its folders 0700.
 void add_secure_option(CLI::App* cmd, std::string& dir);
 
 // Throws naming the file if an identity of `roles` in `dir` is missing or unreadable, so that

@@ -4,10 +4,12 @@
 // capture of this process, with a plain run as the control). Refused peers never match, so
 // the assertions are on matched counts and on the counters launch writes to status.jsonl.
 #include <signal.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
@@ -170,6 +172,18 @@ TEST_F(SystemSecure, SecureLaunchTrainsAndWeightsReachTheWorker) {
       << status.matched_writers() << ")";
   EXPECT_EQ(run.stop(), 130);
   EXPECT_EQ(run.counter("transitions_stored"), run.counter("transitions_published"));
+  // Under --secure the run's files are the owner's only: checkpoints, the replay snapshot,
+  // logs, metrics, events (0600) and their folders (0700). launch.out is this test's.
+  int checked = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(run.dir())) {
+    if (entry.path().filename() == "launch.out") continue;
+    struct stat st {};
+    ASSERT_EQ(::lstat(entry.path().c_str(), &st), 0) << entry.path();
+    EXPECT_EQ(st.st_mode & 077, 0u) << entry.path() << " mode " << std::oct << (st.st_mode & 0777);
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
+  EXPECT_TRUE(std::filesystem::exists(run.dir() + "/checkpoints"));
 }
 
 // 2. A participant without a certificate (the plain loopback configuration) on the run's
