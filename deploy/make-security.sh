@@ -8,7 +8,8 @@ usage() {
   cat <<'EOF'
 usage: deploy/make-security.sh DIR [--roles ROLE,...] [--days N] [--force]
 
-Writes into DIR (created; refused if it exists and is not empty, unless --force):
+Writes into DIR (created; refused if it exists and is not empty, unless --force; refused
+if DIR or anything in it is a symbolic link, not yours, or a folder writable by others):
   ca.pem, ca.key           the CA (ECDSA prime256v1). It is both the identity CA and the
                            permissions CA. ca.key signs everything: keep it off the hosts.
   governance.xml, .p7s     domains 0..230 (the most Cyclone accepts): no unauthenticated
@@ -89,11 +90,37 @@ for r in "${role_list[@]}"; do
   esac
 done
 
-if [ -e "$dir" ] && [ ! -d "$dir" ]; then die "$dir exists and is not a directory"; fi
-if [ -d "$dir" ] && [ -n "$(ls -A "$dir")" ] && [ "$force" -eq 0 ]; then
-  die "$dir exists and is not empty (pass --force to replace its files)"
+# Nothing is written through a symbolic link or into a folder someone else can write: keys
+# planted as links (DIR/worker/key.pem -> another user's file) would be overwritten.
+uid=$(id -u)
+check_folder() { # a real folder of the caller's, not writable by group or others
+  [ ! -L "$1" ] || die "$1 is a symbolic link; refused"
+  [ -d "$1" ] || die "$1 exists and is not a directory"
+  local owner mode
+  owner=$(stat -c %u "$1")
+  mode=$(stat -c %a "$1")
+  [ "$owner" = "$uid" ] || die "$1 is owned by uid $owner, not by you (uid $uid); refused"
+  [ $((8#$mode & 8#022)) -eq 0 ] || die "$1 is writable by group or others (mode $mode); refused"
+}
+if [ -L "$dir" ]; then die "$dir is a symbolic link; refused"; fi
+if [ -e "$dir" ]; then
+  check_folder "$dir"
+  if [ -n "$(ls -A "$dir")" ]; then
+    [ "$force" -eq 1 ] || die "$dir exists and is not empty (pass --force to replace its files)"
+    link=$(find "$dir" -type l -print -quit)
+    [ -z "$link" ] || die "$link is a symbolic link; refused (nothing is written through one)"
+    foreign=$(find "$dir" ! -user "$uid" -print -quit)
+    [ -z "$foreign" ] || die "$foreign is not yours (uid $uid); refused"
+    open=$(find "$dir" -type d -perm /022 -print -quit)
+    [ -z "$open" ] || die "$open is writable by group or others; refused"
+    other=$(find "$dir" -mindepth 1 ! -type d ! -type f -print -quit)
+    [ -z "$other" ] || die "$other is not a regular file; refused"
+  fi
+else
+  mkdir -p "$(dirname "$dir")"
+  mkdir -m 0700 "$dir" || die "cannot create $dir"
+  check_folder "$dir" # made by someone else between the test and mkdir: refused
 fi
-mkdir -p "$dir"
 umask 077 # keys are created 0600; certificates and documents are made readable below
 
 # Certificates: the CA signs the role identities. Dates for the permissions documents.
@@ -154,7 +181,7 @@ topic_list() { # <topics><topic>a</topic>...</topics> of a space-separated list
 }
 
 for r in "${role_list[@]}"; do
-  mkdir -p "$dir/$r"
+  if [ -e "$dir/$r" ]; then check_folder "$dir/$r"; else mkdir -m 0700 "$dir/$r"; fi
   openssl ecparam -name prime256v1 -genkey -noout -out "$dir/$r/key.pem" 2>/dev/null
   openssl req -new -key "$dir/$r/key.pem" -subj "/O=cimarl/CN=cimarl-$r" -out "$dir/$r/cert.csr"
   openssl x509 -req -in "$dir/$r/cert.csr" -CA "$dir/ca.pem" -CAkey "$dir/ca.key" \

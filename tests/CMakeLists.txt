@@ -25,6 +25,10 @@ add_test(NAME lint.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/lint.s
 add_test(NAME lint.layers
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/layers_test.sh ${PROJECT_SOURCE_DIR})
 
+# deploy/make-security.sh refuses planted links and folders others own or can write.
+add_test(NAME deploy.make_security
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/make_security_test.sh ${PROJECT_SOURCE_DIR})
+
 # The README's main job (deploy/run.sh) on a reduced episode count, over loopback DDS.
 add_test(NAME deploy.main_job
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/main_job_test.sh $<TARGET_FILE:cimarl>
