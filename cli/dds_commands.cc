@@ -121,8 +121,9 @@ struct RoleArgs {
   int max_participants = 32;
   uint32_t worker_id = 0;
   uint64_t incarnation = 0;
-  bool fresh = false;  // learner / replay: ignore checkpoints and snapshots in --out
-  std::string secure;  // --secure DIR
+  int64_t max_episodes = -1;  // worker: stop stepping after this many episodes (-1: never)
+  bool fresh = false;         // learner / replay: ignore checkpoints and snapshots in --out
+  std::string secure;         // --secure DIR
 };
 
 void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
@@ -147,6 +148,11 @@ void add_role_options(CLI::App* cmd, RoleArgs& a, Role role) {
                     "Restart count of this worker (other episodes after a restart)")
         ->capture_default_str()
         ->check(in_range(0, static_cast<int64_t>(streams::kMaxIncarnation)));
+    cmd->add_option("--max-episodes", a.max_episodes,
+                    "Stop stepping after this many episodes (then only report Status until "
+                    "stopped; launch gives each worker its share of --episodes). Default: no "
+                    "limit")
+        ->check(at_least(0));
     cmd->add_option("--out", a.out,
                     "Run directory: TensorBoard events go to tb/worker<id>/ (default: none)");
   } else {
@@ -190,6 +196,7 @@ void run_role(const RoleArgs& a, Role role, CommandContext& ctx) {
       RolloutServiceOptions o;
       o.worker_id = a.worker_id;
       o.incarnation = a.incarnation;
+      o.max_episodes = a.max_episodes;
       o.run_dir = a.out;
       RolloutService worker(service, participant, o);
       worker.run(g_role_stop);

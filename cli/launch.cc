@@ -143,7 +143,10 @@ void register_launch_command(CLI::App& app, CommandContext& ctx) {
                 "Start a new run in --out: a run already in it is moved aside to "
                 "<out>.old-<time>");
   cmd->add_option("--episodes", a->episodes,
-                  "Stop when the workers' episodes reach this (default train.episodes)")
+                  "Episodes of the run (default train.episodes): each worker steps its share "
+                  "and stops, the run stops when they are done. A worker steps rollout.envs "
+                  "environments at once, so with rollout.envs > 1 each may end up to envs - 1 "
+                  "over; a restarted worker steps its share again")
       ->check(at_least(1));
   cmd->add_option("--set", a->sets, "Override a config field: field.path=value (repeatable)");
   cmd->add_option("--dds-config", a->dds_config,

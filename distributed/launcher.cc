@@ -139,6 +139,10 @@ std::vector<std::string> Launcher::child_argv(const Child& c) const {
     argv.push_back(std::to_string(c.worker_id));
     argv.push_back("--incarnation");
     argv.push_back(std::to_string(c.restarts));
+    // Its share of the run's episodes, so the run stops at the count asked for.
+    const int64_t total = cfg_.train().episodes(), workers = options_.workers;
+    argv.push_back("--max-episodes");
+    argv.push_back(std::to_string(total / workers + (c.worker_id < total % workers ? 1 : 0)));
   }
   argv.push_back("--out");   // every role: the learner and replay keep their state there,
   argv.push_back(run_dir_);  // workers their TensorBoard events (tb/worker<id>/)

@@ -264,7 +264,14 @@ void RolloutService::run(const std::atomic<bool>& stop) {
   const double status_period = ctx_.cfg.dds().status_period_ms() / 1000.0;
   publish_status();
   while (!stop.load()) {
-    poll(std::chrono::milliseconds(5), stop);
+    if (options_.max_episodes >= 0 && episodes_ >= static_cast<uint64_t>(options_.max_episodes)) {
+      // Its share of the run's episodes is done: hand over what it holds, then only report.
+      if (pending_count_ > 0 && transitions_writer_.matched_readers() > 0) publish_pending(stop, 1);
+      take_messages();
+      waitset_.wait(std::chrono::milliseconds(5));
+    } else {
+      poll(std::chrono::milliseconds(5), stop);
+    }
     if (monotonic_seconds() - last_status_s_ >= status_period) publish_status();
   }
   // The rows stepped since the last message are published too (bounded: replay may be gone).

@@ -30,6 +30,10 @@ struct RolloutServiceOptions {
   // A Status of role replay from a writer not (yet) seen reading this worker's transitions is
   // held this long for discovery to show the match, then refused (insert_budget_gate.h).
   double replay_match_grace_s = 2.0;
+  // Episodes after which the worker stops stepping (it publishes what it holds and goes on
+  // reporting its Status until stopped); -1: no limit. Episodes end a step at a time, so with
+  // rollout.envs > 1 it may end up to envs - 1 over.
+  int64_t max_episodes = -1;
 };
 
 struct RolloutCounters {

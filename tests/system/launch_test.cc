@@ -234,5 +234,22 @@ TEST(SystemLaunch, RefusesAFolderOfAnotherExperimentOrInUse) {
   std::filesystem::remove(run + ".out");
 }
 
+// `launch --episodes 5` ran 704 episodes (the workers ran on while the count reached the
+// launcher): each worker now steps its share and stops, so the run has exactly 5.
+TEST(SystemLaunch, StopsAtTheEpisodesAskedFor) {
+  const std::string run = temp_dir("launch_episodes");
+  const std::vector<std::string> args =
+      launch_argv(run, test_domain(9), 2,
+                  {"--episodes", "5", "--eval-episodes", "5", "--set", "dds.status_period_ms=50"});
+  LaunchProcess launch(args, run + ".out");
+  ASSERT_EQ(launch.wait_exit(seconds(120)), 0) << read_file(run + ".out");
+  const json last = last_json_line(run + "/status.jsonl");
+  EXPECT_EQ(last["episodes"].get<int64_t>(), 5) << last;
+  EXPECT_NE(read_file(run + ".out").find(": 5 episodes,"), std::string::npos)
+      << read_file(run + ".out");
+  std::filesystem::remove_all(run);
+  std::filesystem::remove(run + ".out");
+}
+
 }  // namespace
 }  // namespace cimarl
