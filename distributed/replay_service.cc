@@ -59,6 +59,7 @@ void ReplayService::restore_snapshot() {
   const std::string path = snapshot_path();
   if (!std::filesystem::exists(path)) return;
   try {
+    require_inside(options_.run_dir, path);  // never a link planted in the run to elsewhere
     ServiceSnapshot restored = decode_service_snapshot(read_file(path), ctx_.layout,
                                                        ctx_.cfg.train().replay_capacity(), path);
     buffer_ = std::move(restored.buffer);
