@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "common/files.h"
+#include "distributed/service_context.h"
 #include "learner/checkpoint.h"
 #include "replay/service_snapshot.h"
 #include "tests/system/system_test_util.h"
@@ -249,6 +250,20 @@ TEST(SystemLaunch, StopsAtTheEpisodesAskedFor) {
       << read_file(run + ".out");
   std::filesystem::remove_all(run);
   std::filesystem::remove(run + ".out");
+}
+
+// The generated run id is not only the time and pid (both guessable): two made in the same
+// second by the same process differ in 16 random hex digits at the end.
+TEST(SystemLaunch, GeneratedRunIdsCarryRandomness) {
+  config::ExperimentConfig cfg;
+  cfg.set_algorithm("maddpg");
+  const std::string a = generate_run_id(cfg), b = generate_run_id(cfg);
+  EXPECT_NE(a, b);
+  const std::string pid = "-" + std::to_string(::getpid()) + "-";
+  ASSERT_NE(a.find(pid), std::string::npos) << a;
+  const std::string tail = a.substr(a.find(pid) + pid.size());
+  EXPECT_EQ(tail.size(), 16u) << a;
+  EXPECT_EQ(tail.find_first_not_of("0123456789abcdef"), std::string::npos) << a;
 }
 
 }  // namespace
