@@ -55,6 +55,7 @@ Trainer::Trainer(const proto::Checkpoint& ckpt, const config::ExperimentConfig& 
   bool restored = false;
   if (std::filesystem::exists(snap)) {
     try {
+      require_inside(opt_.run_dir, snap);  // never a link planted in the run to elsewhere
       ReplayBuffer probe(replay_->layout(), replay_->capacity());
       probe.restore(read_file(snap), snap);
       if (probe.total_added() == ckpt.replay_total_added()) {
@@ -194,7 +195,11 @@ void Trainer::run(int64_t total_episodes) {
     }
   }
   if (logged_episodes_ > 0) log_metrics(true);
-  tensorboard_.reset();  // closes: everything queued is on disk
+  if (tensorboard_ != nullptr) {
+    tensorboard_->close();  // everything queued is on disk, or the run stops naming the file
+    tensorboard_->check();
+    tensorboard_.reset();
+  }
   if (opt_.progress) print_progress(true);
   if (opt_.write_files) save(true);
 }
@@ -214,6 +219,7 @@ void Trainer::log_metrics(bool /*force*/) {
 
 void Trainer::write_tensorboard_row(const EpisodeSummary& s) {
   if (tensorboard_ == nullptr) return;
+  tensorboard_->check();  // an earlier row that could not be written stops the run
   const std::vector<std::string>& names = worker_->env().spec().metric_names;
   const double dt = std::max(1e-9, s.wall_s - last_row_s_);
   std::vector<Scalar> row;
@@ -285,7 +291,7 @@ void Trainer::save(bool with_replay) {
                       {replay_->serialize_header(), replay_->serialized_rows()});
   }
   write_checkpoint(checkpoint_path(opt_.run_dir, episodes_), make_checkpoint());
-  prune_checkpoints(opt_.run_dir, kKeepCheckpoints);
+  prune_checkpoints(opt_.run_dir, kKeepCheckpoints, episodes_);
 }
 
 }  // namespace cimarl

@@ -4,6 +4,7 @@
 // weight version). Assertions are on the counters launch writes to status.jsonl.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "common/files.h"
+#include "distributed/service_context.h"
 #include "learner/checkpoint.h"
 #include "replay/service_snapshot.h"
 #include "tests/system/system_test_util.h"
@@ -196,6 +198,72 @@ TEST(SystemLaunch, GivesUpOnALearnerThatCannotStart) {
   EXPECT_EQ(children["learner"].get<int>(), -1);
   EXPECT_EQ(children["workers"][0].get<int>(), -1);
   std::filesystem::remove_all(run);
+}
+
+// A launch continues a run of its own experiment in --out, but refuses one of another (its
+// learner would resume the other's checkpoints) and a folder another process holds, before
+// any child starts; --overwrite moves the other run aside.
+TEST(SystemLaunch, RefusesAFolderOfAnotherExperimentOrInUse) {
+  const std::string run = temp_dir("launch_foreign");
+  write_file_atomic(run + "/config.pbtxt", read_file(std::string(CIMARL_SOURCE_DIR) +
+                                                     "/configs/cimaddpg_sparse_spread.pbtxt"));
+  const std::vector<std::string> args = launch_argv(run, test_domain(8), 1, {});
+  {
+    LaunchProcess launch(args, run + ".out");
+    EXPECT_EQ(launch.wait_exit(seconds(60)), 2);
+  }
+  std::string out = read_file(run + ".out");
+  EXPECT_NE(out.find(run + ": holds a run of another experiment (" + run +
+                     "/config.pbtxt: algorithm cimaddpg)"),
+            std::string::npos)
+      << out;
+  EXPECT_FALSE(std::filesystem::exists(run + "/logs")) << "a child was started";
+
+  std::filesystem::remove(run + "/config.pbtxt");
+  const int fd = ::open((run + "/run.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  {
+    LaunchProcess launch(args, run + ".out");
+    EXPECT_EQ(launch.wait_exit(seconds(60)), 2);
+  }
+  ::close(fd);
+  out = read_file(run + ".out");
+  EXPECT_NE(out.find(run + ": in use by another run"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(run + "/logs")) << "a child was started";
+  std::filesystem::remove_all(run);
+  std::filesystem::remove(run + ".out");
+}
+
+// `launch --episodes 5` ran 704 episodes (the workers ran on while the count reached the
+// launcher): each worker now steps its share and stops, so the run has exactly 5.
+TEST(SystemLaunch, StopsAtTheEpisodesAskedFor) {
+  const std::string run = temp_dir("launch_episodes");
+  const std::vector<std::string> args =
+      launch_argv(run, test_domain(9), 2,
+                  {"--episodes", "5", "--eval-episodes", "5", "--set", "dds.status_period_ms=50"});
+  LaunchProcess launch(args, run + ".out");
+  ASSERT_EQ(launch.wait_exit(seconds(120)), 0) << read_file(run + ".out");
+  const json last = last_json_line(run + "/status.jsonl");
+  EXPECT_EQ(last["episodes"].get<int64_t>(), 5) << last;
+  EXPECT_NE(read_file(run + ".out").find(": 5 episodes,"), std::string::npos)
+      << read_file(run + ".out");
+  std::filesystem::remove_all(run);
+  std::filesystem::remove(run + ".out");
+}
+
+// The generated run id is not only the time and pid (both guessable): two made in the same
+// second by the same process differ in 16 random hex digits at the end.
+TEST(SystemLaunch, GeneratedRunIdsCarryRandomness) {
+  config::ExperimentConfig cfg;
+  cfg.set_algorithm("maddpg");
+  const std::string a = generate_run_id(cfg), b = generate_run_id(cfg);
+  EXPECT_NE(a, b);
+  const std::string pid = "-" + std::to_string(::getpid()) + "-";
+  ASSERT_NE(a.find(pid), std::string::npos) << a;
+  const std::string tail = a.substr(a.find(pid) + pid.size());
+  EXPECT_EQ(tail.size(), 16u) << a;
+  EXPECT_EQ(tail.find_first_not_of("0123456789abcdef"), std::string::npos) << a;
 }
 
 }  // namespace
