@@ -220,6 +220,51 @@ TEST(MseLossTest, ValueAndGradient) {
   EXPECT_EQ(alias, g);
 }
 
+// The masked loss is mse_loss to the bit when every value counts, and the mean over the
+// counted values otherwise; mask_columns leaves an all-active gradient untouched.
+TEST(MaskedMseLossTest, AllActiveIsMseLossAndOthersAreLeftOut) {
+  Rng rng(9);
+  const int n = 37;
+  std::vector<float> p(n), t(n), ones(n, 1.0f), mask(n, 1.0f);
+  for (int i = 0; i < n; ++i) {
+    p[i] = static_cast<float>(rng.normal());
+    t[i] = static_cast<float>(rng.normal());
+  }
+  std::vector<float> g_ref(n), g(n);
+  const float ref = mse_loss(p.data(), t.data(), n, g_ref.data());
+  EXPECT_EQ(masked_mse_loss(p.data(), t.data(), ones.data(), n, n, g.data()), ref);
+  EXPECT_EQ(g, g_ref);
+  EXPECT_EQ(masked_mse_loss(p.data(), t.data(), nullptr, n, n, g.data()), ref);
+  EXPECT_EQ(g, g_ref);
+  // Every third value left out: the mean over the 25 others, no gradient for the 12.
+  int active = 0;
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    mask[i] = i % 3 == 0 ? 0.0f : 1.0f;
+    if (mask[i] != 0.0f) sum += double(p[i] - t[i]) * (p[i] - t[i]), ++active;
+  }
+  EXPECT_NEAR(masked_mse_loss(p.data(), t.data(), mask.data(), active, n, g.data()), sum / active,
+              1e-6);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_FLOAT_EQ(g[i], mask[i] != 0.0f ? 2.0f * (p[i] - t[i]) / active : 0.0f) << i;
+  }
+  EXPECT_EQ(masked_mse_loss(p.data(), t.data(), mask.data(), 0, n, g.data()), 0.0f);
+  EXPECT_EQ(g, std::vector<float>(n, 0.0f));
+
+  std::vector<float> grad(3 * n), before;
+  for (auto& v : grad) v = static_cast<float>(rng.normal());
+  before = grad;
+  mask_columns(grad.data(), 3, n, ones.data(), n);
+  EXPECT_EQ(grad, before);
+  mask_columns(grad.data(), 3, n, mask.data(), active);
+  for (int b = 0; b < n; ++b) {
+    for (int r = 0; r < 3; ++r) {
+      const float expect = mask[b] != 0.0f ? before[b * 3 + r] * (float(n) / float(active)) : 0.0f;
+      EXPECT_FLOAT_EQ(grad[b * 3 + r], expect);
+    }
+  }
+}
+
 TEST(ColumnL2DistanceTest, ValuesAndMeanBackward) {
   const Floats a = {3.0f, 0.0f, 1.0f, 1.0f, 2.0f, 2.0f};
   const Floats c = {0.0f, 4.0f, 1.0f, 1.0f, 1.0f, 2.0f};
