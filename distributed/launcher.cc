@@ -345,6 +345,10 @@ nlohmann::json Launcher::combined() const {
                      {"p90", learner ? learner->policy_lag_p90 : 0},
                      {"max", learner ? learner->policy_lag_max : 0}};
   j["learner_wait_fraction"] = learner ? learner->wait_fraction : 0.0;
+  // Learner steps that met non-finite values (a restarted learner counts from 0 again).
+  j["nonfinite"] = {{"losses", learner ? learner->nonfinite_losses : 0},
+                    {"gradients", learner ? learner->nonfinite_gradients : 0},
+                    {"weights", learner ? learner->nonfinite_weights : 0}};
   j["episode_return"] = reporting > 0 ? ret / reporting : 0.0;
   // One key per metric of the scenario: episode_coverage, episode_distance, ...
   for (size_t k = 0; k < metrics.size(); ++k) {

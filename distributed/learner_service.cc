@@ -372,6 +372,10 @@ void LearnerService::publish_status() {
   s.policy_lag_max = c.lag.max;
   s.wait_fraction = c.active_s > 0 ? c.wait_s / c.active_s : 0.0;
   s.write_timeouts = requests_writer_.timeouts() + weights_writer_.timeouts();
+  const NonFiniteTotals nonfinite = algorithm_->nonfinite();
+  s.nonfinite_losses = nonfinite.losses;
+  s.nonfinite_gradients = nonfinite.gradients;
+  s.nonfinite_weights = nonfinite.weights;
   fill_drops(drops_, s);
   status_.publish();
   last_status_s_ = monotonic_seconds();

@@ -72,7 +72,10 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
       c->target = c->params;
       c->grad.assign(cp, 0.0f);
       c->adam = nn::Adam(cp, critic_opt);
+      c->nonfinite_slot =
+          nonfinite_.add("agent" + std::to_string(i) + (c == &ag.in ? "/critic_in" : "/critic_ex"));
     }
+    ag.actor_slot = nonfinite_.add("agent" + std::to_string(i) + "/actor");
     ag.rng = Rng::derive(seed, streams::agent(static_cast<uint64_t>(i)));
     ag.critic_input.resize(critic_in_, batch_);
     ag.next_input.resize(critic_in_, batch_);
@@ -132,7 +135,7 @@ void ActorCritic::update_critic(Agent& ag, Critic& c, const float* target_y, dou
   critic_net_.backward(c.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.critic_ws,
                        c.grad.data(), nullptr);
   nn::clip_grad_norm(c.grad.data(), static_cast<int>(c.grad.size()), grad_clip_);
-  c.adam.step(c.params.data(), c.grad.data());
+  nonfinite_.record(c.nonfinite_slot, *loss, c.adam.step(c.params.data(), c.grad.data()));
 }
 
 void ActorCritic::update_agent(int i, const float* rows) {
@@ -213,9 +216,11 @@ void ActorCritic::update_agent(int i, const float* rows) {
   const float reg_scale = 2.0f * actor_reg_ / (static_cast<float>(batch_) * a);
   const nn::ConstMatMap logit_map(logits, a, batch_);
   ag.grad_logits += reg_scale * logit_map;
-  actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, grad_clip_);
+  const nn::StepOutcome actor_step =
+      actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, grad_clip_);
   ag.q_mean = q_sum / batch_;
   ag.actor_loss = -ag.q_mean + actor_reg_ * logit_map.squaredNorm() / (batch_ * a);
+  nonfinite_.record(ag.actor_slot, ag.actor_loss, actor_step);
 }
 
 void ActorCritic::set_intrinsic_reward(std::unique_ptr<IntrinsicReward> reward) {
@@ -241,6 +246,14 @@ void ActorCritic::refresh_metrics() {
     if (dual_critic_) metrics_.push_back({p + "q_in", ag.q_in_mean});
   }
   if (curiosity_) curiosity_->append_metrics(metrics_);
+  nonfinite_.append_metrics(metrics_, false);
+  NonFiniteCounter::append_totals(metrics_, nonfinite());
+}
+
+NonFiniteTotals ActorCritic::nonfinite() const {
+  NonFiniteTotals t = nonfinite_.totals();
+  if (curiosity_) t += curiosity_->nonfinite();
+  return t;
 }
 
 void ActorCritic::save(proto::LearnerState* out) const {

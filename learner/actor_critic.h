@@ -17,6 +17,7 @@
 #include "learner/actor_set.h"
 #include "learner/algorithm.h"
 #include "learner/curiosity.h"
+#include "learner/nonfinite_counter.h"
 #include "nn/mlp.h"
 #include "nn/optim.h"
 
@@ -40,6 +41,7 @@ class ActorCritic final : public Algorithm {
   // curiosity.beta_decay_rounds).
   float current_beta() const;
   const std::vector<Metric>& metrics() const override { return metrics_; }
+  NonFiniteTotals nonfinite() const override;
   void save(proto::LearnerState* out) const override;
   void load(const proto::LearnerState& in) override;
 
@@ -54,6 +56,7 @@ class ActorCritic final : public Algorithm {
   struct Critic {
     nn::Params params, target, grad;
     nn::Adam adam;
+    int nonfinite_slot = -1;  // in nonfinite_
   };
   struct Agent {
     Critic ex;  // extrinsic critic (the only one without curiosity or with a single critic)
@@ -65,6 +68,7 @@ class ActorCritic final : public Algorithm {
     std::vector<float> target_y, target_y_in, grad_q;
     nn::MlpWorkspace actor_ws, target_actor_ws, critic_ws, critic_in_ws, target_critic_ws;
     double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0, q_in_mean = 0;
+    int actor_slot = -1;  // in nonfinite_
   };
 
   void update_agent(int i, const float* rows);
@@ -87,6 +91,7 @@ class ActorCritic final : public Algorithm {
   std::unique_ptr<IntrinsicReward> curiosity_;
   std::unique_ptr<ThreadPool> pool_;
   int64_t updates_ = 0;
+  NonFiniteCounter nonfinite_;  // actors and critics, by checkpoint name
   std::vector<Metric> metrics_;
 };
 

@@ -19,14 +19,14 @@ ActorSet::ActorSet(const PolicyShape& shape, float lr, Rng& init) : policy_(shap
   }
 }
 
-void ActorSet::step(int agent, const float* obs, const float* grad_logits, nn::MlpWorkspace& ws,
-                    float max_norm) {
+nn::StepOutcome ActorSet::step(int agent, const float* obs, const float* grad_logits,
+                               nn::MlpWorkspace& ws, float max_norm) {
   nn::Params& grad = grads_[agent];
   float* params = policy_.params(agent);
   std::fill(grad.begin(), grad.end(), 0.0f);
   policy_.actor().backward(params, obs, grad_logits, ws, grad.data(), nullptr);
   nn::clip_grad_norm(grad.data(), static_cast<int>(grad.size()), max_norm);
-  adams_[agent].step(params, grad.data());
+  return adams_[agent].step(params, grad.data());
 }
 
 void ActorSet::soft_update(float tau) {

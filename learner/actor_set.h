@@ -27,9 +27,10 @@ class ActorSet {
 
   // Backward of actor `agent`'s last forward (on `obs`, activations in `ws`) for dL/dlogits
   // `grad_logits`, gradient-norm clip to `max_norm`, one Adam step. Agents may step in
-  // parallel: each has its own gradient buffer and optimiser.
-  void step(int agent, const float* obs, const float* grad_logits, nn::MlpWorkspace& ws,
-            float max_norm);
+  // parallel: each has its own gradient buffer and optimiser. A non-finite gradient or result
+  // leaves the actor as it was (nn::Adam::step); the outcome says which.
+  nn::StepOutcome step(int agent, const float* obs, const float* grad_logits, nn::MlpWorkspace& ws,
+                       float max_norm);
 
   // target = (1 - tau) * target + tau * current, every agent.
   void soft_update(float tau);

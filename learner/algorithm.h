@@ -3,6 +3,7 @@
 // (the actors) with a version.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,6 +19,21 @@ namespace cimarl {
 struct Metric {
   std::string name;
   double value = 0;
+};
+
+// Optimiser steps that met a non-finite value, over every network, since the process started
+// (learner/nonfinite_counter.h counts them per network).
+struct NonFiniteTotals {
+  uint64_t losses = 0;     // steps whose loss was NaN or infinite
+  uint64_t gradients = 0;  // steps refused for a non-finite gradient
+  uint64_t weights = 0;    // steps refused because they would have made weights non-finite
+
+  NonFiniteTotals& operator+=(const NonFiniteTotals& o) {
+    losses += o.losses;
+    gradients += o.gradients;
+    weights += o.weights;
+    return *this;
+  }
 };
 
 class Algorithm {
@@ -40,6 +56,9 @@ class Algorithm {
 
   // Metrics of the last round, in a fixed order with fixed names.
   virtual const std::vector<Metric>& metrics() const = 0;
+  // Steps skipped (or losses met) for non-finite values so far; also in metrics() as
+  // "nonfinite/*" and "<network>/nonfinite_steps".
+  virtual NonFiniteTotals nonfinite() const = 0;
 
   virtual void save(proto::LearnerState* out) const = 0;
   // Throws std::runtime_error when the state does not fit this algorithm's shapes.

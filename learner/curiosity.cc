@@ -35,6 +35,7 @@ Curiosity::Curiosity(const config::CuriosityConfig& cfg, const TransitionLayout&
     net.init_orthogonal(model.target.data(), init_rng, relu_gain, 1.0f);
     net.init_orthogonal(model.predictor.data(), init_rng, relu_gain, 1.0f);
     model.adam = nn::Adam(net.num_params(), opt);
+    nonfinite_.add((m == 0 ? "rnd/global" : "rnd/agent" + std::to_string(m - 1)) + "/predictor");
     model.input_stats = RunningMeanStd(model.input_dim);
     model.error_stats = RunningMeanStd(1);
     models_.push_back(std::move(model));
@@ -218,7 +219,7 @@ void Curiosity::assign() {
       for (int p = 0; p < np; ++p) grad_sum_[p] += slots_[k].grads[m][p];
     }
     for (int p = 0; p < np; ++p) grad_sum_[p] /= static_cast<float>(n);
-    models_[m].adam.step(models_[m].predictor.data(), grad_sum_.data());
+    nonfinite_.record(m, 0.0, models_[m].adam.step(models_[m].predictor.data(), grad_sum_.data()));
   }
 }
 
@@ -237,6 +238,7 @@ void Curiosity::append_metrics(std::vector<Metric>& out) const {
     out.push_back({"intrinsic/agent" + a + "_weight", weight_mean_[j]});
     out.push_back({"intrinsic/agent" + a + "_reward", r_cur_mean_[j]});
   }
+  nonfinite_.append_metrics(out, false);
 }
 
 void Curiosity::save(proto::LearnerState* out) const {

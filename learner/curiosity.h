@@ -25,6 +25,7 @@
 #include "common/transition.h"
 #include "learner/algorithm.h"
 #include "learner/intrinsic_reward.h"
+#include "learner/nonfinite_counter.h"
 #include "learner/running_stats.h"
 #include "nn/mlp.h"
 #include "nn/optim.h"
@@ -69,8 +70,10 @@ class Curiosity final : public IntrinsicReward {
   static void gcam(const float* global, const float* individual, int n_agents, int batch, int agent,
                    float* weights, float* out);
 
-  // Appends "intrinsic/..." metrics of the last round.
+  // Appends "intrinsic/..." metrics of the last round, then the predictors' skipped steps
+  // ("rnd/global/predictor/nonfinite_steps", ...).
   void append_metrics(std::vector<Metric>& out) const override;
+  NonFiniteTotals nonfinite() const override { return nonfinite_.totals(); }
 
   void save(proto::LearnerState* out) const override;
   void load(const proto::LearnerState& in) override;
@@ -95,6 +98,7 @@ class Curiosity final : public IntrinsicReward {
 
   nn::Mlp net_for(int input_dim) const;
 
+  NonFiniteCounter nonfinite_;  // slot m: model m's predictor
   config::CuriosityConfig cfg_;
   TransitionLayout layout_;
   int batch_;

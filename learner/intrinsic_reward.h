@@ -23,6 +23,8 @@ class IntrinsicReward {
   virtual const float* reward(int agent) const = 0;
 
   virtual void append_metrics(std::vector<Metric>& out) const = 0;
+  // Its optimiser steps that met non-finite values (none for a fixed reward).
+  virtual NonFiniteTotals nonfinite() const { return {}; }
   virtual void save(proto::LearnerState* out) const = 0;
   virtual void load(const proto::LearnerState& in) = 0;
 };

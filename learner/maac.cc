@@ -430,6 +430,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
   nn::AdamOptions critic_opt;
   critic_opt.lr = critic_lr;
   critic_adam_ = nn::Adam(critic_.num_params(), critic_opt);
+  critic_slot_ = nonfinite_.add("critic");
   ws_ = critic_.make_workspace(batch_);
   target_ws_ = critic_.make_workspace(batch_);
   target_y_.assign(static_cast<size_t>(n) * batch_, 0.0f);
@@ -440,6 +441,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
   for (int i = 0; i < n; ++i) {
     Agent& ag = agents_[i];
     ag.rng = Rng::derive(seed, streams::agent(static_cast<uint64_t>(i)));
+    ag.actor_slot = nonfinite_.add("agent" + std::to_string(i) + "/actor");
     ag.obs.resize(o, batch_);
     ag.next_obs.resize(o, batch_);
     ag.act.resize(a, batch_);
@@ -467,6 +469,7 @@ Maac::Maac(const config::ExperimentConfig& cfg, const TransitionLayout& layout)
       critic_.init(critic_in_params_.data(), init_in);
       critic_in_target_ = critic_in_params_;
       critic_in_adam_ = nn::Adam(critic_.num_params(), critic_opt);
+      critic_in_slot_ = nonfinite_.add("critic_in");
       ws_in_ = critic_.make_workspace(batch_);
       target_y_in_.assign(static_cast<size_t>(n) * batch_, 0.0f);
       for (Agent& ag : agents_) ag.q_total.resize(a, batch_);
@@ -506,7 +509,10 @@ void Maac::critic_step(nn::Params& params, nn::Adam& adam, const float* y, doubl
     // torch.optim.Adam(weight_decay): g += wd * p inside the step, i.e. after the clip.
     for (int k = 0; k < critic_.num_params(); ++k) critic_grad_[k] += weight_decay_ * params[k];
   }
-  adam.step(params.data(), critic_grad_.data());
+  double loss = 0;
+  for (const Agent& ag : agents_) loss += ag.*loss_of;
+  nonfinite_.record(&params == &critic_params_ ? critic_slot_ : critic_in_slot_, loss,
+                    adam.step(params.data(), critic_grad_.data()));
 }
 
 void Maac::sample(Agent& ag, const float* logits, float* onehot, float* logp) {
@@ -613,7 +619,9 @@ void Maac::update_round(const float* const* batches) {
       for (int k = 0; k < a; ++k) ent -= std::exp(z[k] - lse) * (z[k] - lse);
     }
     ag.entropy = ent / b;
-    actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, actor_clip_);
+    nonfinite_.record(
+        ag.actor_slot, ag.actor_loss,
+        actors_.step(i, ag.obs.data(), ag.grad_logits.data(), ag.actor_ws, actor_clip_));
   });
 
   nn::polyak_update(critic_target_.data(), critic_params_.data(), critic_.num_params(), tau_);
@@ -644,6 +652,14 @@ void Maac::refresh_metrics() {
   metrics_.push_back({"critic/grad_norm", critic_grad_norm_});
   if (curiosity_ && dual_critic_) metrics_.push_back({"critic_in/grad_norm", critic_in_grad_norm_});
   if (curiosity_) curiosity_->append_metrics(metrics_);
+  nonfinite_.append_metrics(metrics_, false);
+  NonFiniteCounter::append_totals(metrics_, nonfinite());
+}
+
+NonFiniteTotals Maac::nonfinite() const {
+  NonFiniteTotals t = nonfinite_.totals();
+  if (curiosity_) t += curiosity_->nonfinite();
+  return t;
 }
 
 void Maac::save(proto::LearnerState* out) const {

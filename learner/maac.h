@@ -45,6 +45,7 @@
 #include "learner/actor_set.h"
 #include "learner/algorithm.h"
 #include "learner/intrinsic_reward.h"
+#include "learner/nonfinite_counter.h"
 #include "nn/mlp.h"
 #include "nn/optim.h"
 
@@ -161,6 +162,7 @@ class Maac final : public Algorithm {
   void update_round(const float* const* batches) override;
   int64_t updates() const override { return updates_; }
   const std::vector<Metric>& metrics() const override { return metrics_; }
+  NonFiniteTotals nonfinite() const override;
   void save(proto::LearnerState* out) const override;
   void load(const proto::LearnerState& in) override;
 
@@ -183,6 +185,7 @@ class Maac final : public Algorithm {
     nn::MlpWorkspace actor_ws, target_actor_ws;
     double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0, q_in_mean = 0,
            entropy = 0;
+    int actor_slot = -1;  // in nonfinite_
   };
 
   // Categorical sample (one-hot) of softmax(logits) with agent's rng; writes log pi(a).
@@ -209,6 +212,8 @@ class Maac final : public Algorithm {
   std::unique_ptr<ThreadPool> pool_;
   int64_t updates_ = 0;
   double attention_reg_ = 0, critic_grad_norm_ = 0;
+  NonFiniteCounter nonfinite_;  // critics and actors, by checkpoint name
+  int critic_slot_ = -1, critic_in_slot_ = -1;
   std::vector<Metric> metrics_;
   // CI-MAAC only.
   std::unique_ptr<IntrinsicReward> curiosity_;

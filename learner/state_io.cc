@@ -1,6 +1,7 @@
 #include "learner/state_io.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace cimarl {
@@ -17,6 +18,21 @@ void check_size(const std::string& what, int64_t got, int64_t want) {
   if (got != want) {
     throw std::runtime_error("checkpoint " + what + " has " + std::to_string(got) +
                              " values, this run needs " + std::to_string(want));
+  }
+}
+
+// A checkpoint is refused if a network holds a NaN or infinity: the learner never writes one
+// (nn::Adam refuses such steps), so it is damage or another program's file.
+template <typename Values>
+void check_finite(const std::string& what, const Values& values) {
+  int64_t k = 0;
+  for (const float x : values) {
+    if (!std::isfinite(x)) {
+      throw std::runtime_error("checkpoint " + what + " holds a non-finite value (" +
+                               (std::isnan(x) ? std::string("nan") : std::string("inf")) +
+                               ") at index " + std::to_string(k) + ": refused");
+    }
+    ++k;
   }
 }
 
@@ -44,12 +60,15 @@ void load_network(const proto::LearnerState& in, const std::string& name, float*
                   nn::Adam* adam) {
   const auto& net = find_network(in, name);
   check_size("network '" + name + "'", net.params_size(), n);
+  check_finite("network '" + name + "'", net.params());
   std::copy(net.params().begin(), net.params().end(), params);
   if (adam != nullptr) {
     if (!net.has_adam())
       throw std::runtime_error("checkpoint network '" + name + "' lacks its optimiser state");
     check_size("optimiser of '" + name + "'", net.adam().m_size(), n);
     check_size("optimiser of '" + name + "'", net.adam().v_size(), n);
+    check_finite("optimiser state of network '" + name + "'", net.adam().m());
+    check_finite("optimiser state of network '" + name + "'", net.adam().v());
     adam->set_state(net.adam().steps(), {net.adam().m().begin(), net.adam().m().end()},
                     {net.adam().v().begin(), net.adam().v().end()});
   }

@@ -14,6 +14,18 @@ using ConstArrayMap = Eigen::Map<const Eigen::ArrayXf>;
 
 }  // namespace
 
+const char* step_outcome_name(StepOutcome outcome) {
+  switch (outcome) {
+    case StepOutcome::kApplied:
+      return "applied";
+    case StepOutcome::kNonFiniteGradient:
+      return "non-finite gradient";
+    case StepOutcome::kNonFiniteWeights:
+      return "non-finite weights";
+  }
+  return "unknown";
+}
+
 Adam::Adam(int num_params, AdamOptions options)
     : options_(options), m_(num_params, 0.0f), v_(num_params, 0.0f) {
   if (num_params < 0) {
@@ -22,27 +34,37 @@ Adam::Adam(int num_params, AdamOptions options)
   }
 }
 
-void Adam::step(float* params, const float* grads) {
-  ++t_;
+StepOutcome Adam::step(float* params, const float* grads) {
   const int n = num_params();
+  const ConstArrayMap g(grads, n);
+  if (!g.allFinite()) return StepOutcome::kNonFiniteGradient;
+  const int64_t t = t_ + 1;
   const float b1 = options_.beta1;
   const float b2 = options_.beta2;
   // torch.optim.Adam (non-capturable, single tensor): step_size = lr / bc1 and
   // denom = sqrt(v) / sqrt(bc2) + eps, computed in double for the scalars.
-  const double bc1 = 1.0 - std::pow(static_cast<double>(b1), static_cast<double>(t_));
-  const double bc2 = 1.0 - std::pow(static_cast<double>(b2), static_cast<double>(t_));
+  const double bc1 = 1.0 - std::pow(static_cast<double>(b1), static_cast<double>(t));
+  const double bc2 = 1.0 - std::pow(static_cast<double>(b2), static_cast<double>(t));
   const float step_size = static_cast<float>(options_.lr / bc1);
   const float sqrt_bc2 = static_cast<float>(std::sqrt(bc2));
   const float eps = options_.eps;
   ArrayMap p(params, n);
-  const ConstArrayMap g(grads, n);
   ArrayMap m(m_.data(), n);
   ArrayMap v(v_.data(), n);
   const float one_minus_b1 = static_cast<float>(1.0 - static_cast<double>(b1));
   const float one_minus_b2 = static_cast<float>(1.0 - static_cast<double>(b2));
-  m = b1 * m + one_minus_b1 * g;
-  v = b2 * v + one_minus_b2 * g.square();
-  p -= step_size * m / (v.sqrt() / sqrt_bc2 + eps);
+  // The new state as expressions, checked before anything is written (no copy to restore).
+  const auto m_new = b1 * m + one_minus_b1 * g;
+  const auto v_new = b2 * v + one_minus_b2 * g.square();
+  const auto p_new = p - step_size * m_new / (v_new.sqrt() / sqrt_bc2 + eps);
+  if (!m_new.allFinite() || !v_new.allFinite() || !p_new.allFinite() || !std::isfinite(step_size)) {
+    return StepOutcome::kNonFiniteWeights;
+  }
+  p = p_new;  // first: p_new reads the old moments
+  m = m_new;
+  v = v_new;
+  t_ = t;
+  return StepOutcome::kApplied;
 }
 
 void Adam::set_state(int64_t steps, const Params& m, const Params& v) {

@@ -16,14 +16,24 @@ struct AdamOptions {
   float eps = 1e-8f;
 };
 
+// What an optimiser step did. A step refused for a non-finite value leaves parameters,
+// moments and step count as they were (the last good weights).
+enum class StepOutcome {
+  kApplied,
+  kNonFiniteGradient,  // some gradient entry is NaN or infinite: nothing was touched
+  kNonFiniteWeights,   // the step would have made a parameter or a moment non-finite
+};
+const char* step_outcome_name(StepOutcome outcome);  // "applied", "non-finite gradient", ...
+
 // Adam as PyTorch's torch.optim.Adam (bias-corrected, eps added after the square root).
 class Adam {
  public:
   Adam() = default;
   Adam(int num_params, AdamOptions options);
 
-  // params -= lr * mhat / (sqrt(vhat) + eps), after updating the moments with grads.
-  void step(float* params, const float* grads);
+  // params -= lr * mhat / (sqrt(vhat) + eps), after updating the moments with grads;
+  // refused (nothing changes) if grads or the result would hold a non-finite value.
+  StepOutcome step(float* params, const float* grads);
 
   int num_params() const { return static_cast<int>(m_.size()); }
   const AdamOptions& options() const { return options_; }

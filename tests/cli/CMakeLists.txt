@@ -13,5 +13,7 @@ add_test(NAME cli.report_chromium
          COMMAND bash ${PROJECT_SOURCE_DIR}/bench/report_chromium.sh --cimarl $<TARGET_FILE:cimarl>
                  --keep-dir ${CMAKE_CURRENT_BINARY_DIR}/report_chromium)
 set_tests_properties(cli.report_chromium PROPERTIES TIMEOUT 180)
+cimarl_test(cli_nonfinite_test SOURCES nonfinite_cli_test.cc LIBS cimarl_learner cimarl_common)
+add_dependencies(cli_nonfinite_test cimarl)
 cimarl_test(cli_flags_test SOURCES flag_checks_test.cc LIBS cimarl_common)
 add_dependencies(cli_flags_test cimarl)

@@ -9,7 +9,7 @@ cimarl_test(nn_test
 # --- algorithms ---------------------------------------------------------------------------
 cimarl_test(learner_test
   SOURCES curiosity_test.cc checkpoint_test.cc actor_critic_test.cc dual_critic_test.cc
-          algorithm_info_test.cc
+          algorithm_info_test.cc nonfinite_test.cc
   LIBS cimarl_learner)
 cimarl_test(trainer_test SOURCES trainer_test.cc trainer_episodes_test.cc evaluate_test.cc
   LIBS cimarl_trainer)

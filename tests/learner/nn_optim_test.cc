@@ -43,6 +43,53 @@ TEST(AdamTest, FirstTwoStepsMatchHandComputation) {
   EXPECT_NEAR(adam.second_moment()[0], 9.999e-5, 2e-5 * 9.999e-5);
 }
 
+// A non-finite gradient is refused before anything is touched: parameters, moments and the
+// step count stay as they were, and the next finite step continues the same trajectory.
+TEST(AdamTest, RefusesANonFiniteGradientLeavingEverythingAsItWas) {
+  for (const float bad : {std::nanf(""), INFINITY, -INFINITY}) {
+    Adam adam(3, AdamOptions{}), reference(3, AdamOptions{});
+    std::vector<float> p = {1.0f, -2.0f, 0.5f}, q = p;
+    const std::vector<float> g = {0.1f, -0.2f, 0.3f};
+    EXPECT_EQ(adam.step(p.data(), g.data()), StepOutcome::kApplied);
+    reference.step(q.data(), g.data());
+    const std::vector<float> before = p;
+    const Params m = adam.first_moment(), v = adam.second_moment();
+    const std::vector<float> poisoned = {0.1f, bad, 0.3f};
+    EXPECT_EQ(adam.step(p.data(), poisoned.data()), StepOutcome::kNonFiniteGradient);
+    EXPECT_EQ(p, before);
+    EXPECT_EQ(adam.first_moment(), m);
+    EXPECT_EQ(adam.second_moment(), v);
+    EXPECT_EQ(adam.steps(), 1);
+    adam.step(p.data(), g.data());
+    reference.step(q.data(), g.data());
+    EXPECT_EQ(p, q);
+  }
+}
+
+// A step whose result would not be finite (a learning rate that overflows a float, or
+// parameters at the edge of the range) is refused the same way.
+TEST(AdamTest, RefusesAStepThatWouldMakeWeightsNonFinite) {
+  AdamOptions huge;
+  huge.lr = 3e38f;  // lr / (1 - beta1) overflows
+  Adam adam(2, huge);
+  std::vector<float> p = {1.0f, -1.0f};
+  const std::vector<float> g = {0.5f, 0.5f};
+  EXPECT_EQ(adam.step(p.data(), g.data()), StepOutcome::kNonFiniteWeights);
+  EXPECT_EQ(p, (std::vector<float>{1.0f, -1.0f}));
+  EXPECT_EQ(adam.steps(), 0);
+  EXPECT_EQ(adam.first_moment(), (Params{0.0f, 0.0f}));
+
+  AdamOptions large;
+  large.lr = 1e37f;  // a first step of lr: -3.4e38 - 1e37 is below -FLT_MAX
+  Adam edge(1, large);
+  std::vector<float> at_edge = {-3.4e38f};
+  const std::vector<float> up = {1.0f};
+  EXPECT_EQ(edge.step(at_edge.data(), up.data()), StepOutcome::kNonFiniteWeights);
+  EXPECT_EQ(at_edge[0], -3.4e38f);
+  EXPECT_EQ(edge.second_moment()[0], 0.0f);
+  EXPECT_STREQ(step_outcome_name(StepOutcome::kNonFiniteWeights), "non-finite weights");
+}
+
 TEST(AdamTest, SetStateResumesTheSameTrajectory) {
   AdamOptions options;
   options.lr = 0.05f;
