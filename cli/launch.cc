@@ -71,6 +71,18 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
         "--restart-delay-max (" + CLI::detail::to_string(a.restart_delay_max_s) +
         ") must be >= --restart-delay (" + CLI::detail::to_string(a.restart_delay_s) + ")");
   }
+  const double status_period_s = cfg.dds().status_period_ms() / 1000.0;
+  if (a.hang_timeout_s > 0 && a.hang_timeout_s <= kMinHangTimeoutPeriods * status_period_s) {
+    throw std::invalid_argument(
+        "--hang-timeout (" + CLI::detail::to_string(a.hang_timeout_s) + " s) must be above " +
+        std::to_string(kMinHangTimeoutPeriods) + " status periods (dds.status_period_ms " +
+        std::to_string(cfg.dds().status_period_ms()) + "), or 0 for no watchdog");
+  }
+  if (a.hang_timeout_s > a.busy_timeout_s) {
+    throw std::invalid_argument("--busy-timeout (" + CLI::detail::to_string(a.busy_timeout_s) +
+                                ") must be >= --hang-timeout (" +
+                                CLI::detail::to_string(a.hang_timeout_s) + ")");
+  }
   LaunchArgs checked = a;
   if (!a.secure.empty()) {
     checked.secure = std::filesystem::absolute(a.secure).string();
@@ -117,7 +129,20 @@ void register_launch_command(CLI::App& app, CommandContext& ctx) {
       ->check(at_least(0));
   cmd->add_option("--grace", a->grace_s, "Seconds between SIGTERM and SIGKILL at a stop")
       ->capture_default_str()
-      ->check(above(0));
+      ->check(in_real_range(0.01, kMaxGraceS));
+  cmd->add_option("--hang-timeout", a->hang_timeout_s,
+                  "Watchdog: a child whose last status is older than this many seconds is "
+                  "killed (SIGKILL) and restarted like one that died; more than " +
+                      std::to_string(kMinHangTimeoutPeriods) +
+                      " status periods (dds.status_period_ms); 0: no watchdog")
+      ->capture_default_str()
+      ->check(in_real_range(0, 3600));
+  cmd->add_option("--busy-timeout", a->busy_timeout_s,
+                  "The watchdog's bound instead of --hang-timeout while a child says it is busy "
+                  "(restoring a snapshot or checkpoint, saving one, evaluating) and before its "
+                  "first status, seconds")
+      ->capture_default_str()
+      ->check(in_real_range(1, 86400));
   cmd->add_option("--max-participants", a->max_participants,
                   "MaxAutoParticipantIndex of the built-in loopback configuration")
       ->capture_default_str()

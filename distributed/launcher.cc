@@ -50,6 +50,12 @@ struct Child {
   std::deque<double> failures;  // times of the deaths within the restart window
   double restart_at_s = -1;     // a restart is due then; -1: none pending
   std::string last_exit;        // how it ended last: "exit code 1", "killed by signal 9"
+  // Watchdog: when its last Status came (or when it was started), whether it said busy, and
+  // why launch killed it (empty: launch did not).
+  double heard_s = 0;
+  bool reported = false;
+  bool busy = false;
+  std::string killed_for;
 };
 
 struct StatusKey {
@@ -86,6 +92,7 @@ class Launcher {
   void reap(bool restart);
   void schedule_restart(Child& c);
   void start_due_restarts();
+  void kill_hung_children();
   std::string log_path(const Child& c) const { return run_dir_ + "/logs/" + c.name + ".log"; }
   std::string last_log_line(const Child& c) const;
   void take_statuses();
@@ -169,6 +176,9 @@ void Launcher::spawn(Child& c) {
   }
   c.pid = pid;
   c.running = true;
+  c.heard_s = monotonic_seconds();
+  c.reported = c.busy = false;
+  c.killed_for.clear();
   spdlog::info("launch: started {} (pid {}){}", c.name, pid,
                c.restarts > 0 ? " restart " + std::to_string(c.restarts) : "");
   write_children_file();
@@ -199,6 +209,7 @@ void Launcher::reap(bool restart) {
       c.running = false;
       c.last_exit = WIFSIGNALED(wstatus) ? "killed by signal " + std::to_string(WTERMSIG(wstatus))
                                          : "exit code " + std::to_string(WEXITSTATUS(wstatus));
+      if (!c.killed_for.empty()) c.last_exit += " by launch: " + c.killed_for;
       if (restart && !stopping_) {
         schedule_restart(c);
       } else {
@@ -234,6 +245,28 @@ void Launcher::schedule_restart(Child& c) {
       options_.restart_window_s);
 }
 
+// A child that stopped reporting (stopped, deadlocked, stuck in a system call) is killed;
+// reap() then restarts it like one that died.
+void Launcher::kill_hung_children() {
+  if (options_.hang_timeout_s <= 0) return;
+  const double now = monotonic_seconds();
+  for (Child& c : children_) {
+    if (!c.running || !c.killed_for.empty()) continue;
+    const bool lenient = c.busy || !c.reported;
+    const double limit = lenient ? options_.busy_timeout_s : options_.hang_timeout_s;
+    const double silent = now - c.heard_s;
+    if (silent <= limit) continue;
+    char reason[192];
+    std::snprintf(reason, sizeof(reason), "hung: no status for %.1f s (%s %g s)", silent,
+                  !c.reported ? "none since its start, --busy-timeout"
+                              : (c.busy ? "last said busy, --busy-timeout" : "--hang-timeout"),
+                  limit);
+    c.killed_for = reason;
+    spdlog::warn("launch: {} (pid {}) {}; SIGKILL", c.name, c.pid, c.killed_for);
+    kill(c.pid, SIGKILL);
+  }
+}
+
 void Launcher::start_due_restarts() {
   const double now = monotonic_seconds();
   for (Child& c : children_) {
@@ -262,6 +295,15 @@ void Launcher::take_statuses() {
   const double now = monotonic_seconds();
   status_reader_->take([&](const cimarl_msg_Status& m) {
     if (!accept_status(*ctx_, m, drops_)) return;
+    for (Child& c : children_) {  // the watchdog's heartbeat
+      if (c.running && c.pid == m.process_id && c.role == m.role) {
+        c.heard_s = now;
+        c.reported = true;
+        c.busy = m.busy;
+      }
+    }
+    // A busy status may be sent before a restore: its counters are not the role's.
+    if (m.busy) return;
     const StatusKey key{m.role, m.instance_id, m.process_id};
     auto it = statuses_.find(key);
     if (it == statuses_.end()) {
@@ -475,6 +517,7 @@ int Launcher::run() {
   while (!stop_.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     take_statuses();
+    kill_hung_children();
     reap(true);
     if (given_up_ != nullptr) break;
     start_due_restarts();

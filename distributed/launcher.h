@@ -11,13 +11,17 @@ namespace cimarl {
 
 // Exit status of a run stopped because a child failed more than max_restarts times.
 constexpr int kLaunchGivenUpExitCode = 3;
+// Longest --grace: a stop must end even if a child ignores SIGTERM.
+constexpr double kMaxGraceS = 300;
+// --hang-timeout must exceed this many status periods (dds.status_period_ms).
+constexpr int kMinHangTimeoutPeriods = 3;
 
 // What the supervisor does beyond the config (the flags of `cimarl launch`, checked there).
 struct LaunchOptions {
   int workers = 1;
   int eval_episodes = 1000;
   int64_t eval_seed = 12345;
-  double grace_s = 10;  // SIGTERM -> SIGKILL at a stop
+  double grace_s = 10;  // SIGTERM -> SIGKILL at a stop (at most kMaxGraceS)
   int max_participants = 32;
   bool no_progress = false;
   // Supervision: a child that dies is started again after restart_delay_s, doubling with each
@@ -27,6 +31,11 @@ struct LaunchOptions {
   double restart_window_s = 60;
   double restart_delay_s = 0.5;
   double restart_delay_max_s = 10;
+  // Watchdog: a child whose last Status is older than hang_timeout_s (busy_timeout_s while
+  // it says it is busy restoring, saving or evaluating, and before its first Status) is
+  // killed (SIGKILL) and restarted under the rules above. 0 turns the watchdog off.
+  double hang_timeout_s = 10;
+  double busy_timeout_s = 120;
   std::string secure;  // security directory (absolute), empty: no DDS Security
 };
 

@@ -65,6 +65,7 @@ LearnerService::~LearnerService() = default;
 
 void LearnerService::resume_from_checkpoint() {
   if (list_checkpoints(options_.run_dir).empty()) return;
+  const BusyScope busy(status_);
   std::string used;
   const proto::Checkpoint ckpt = read_latest_checkpoint(options_.run_dir, &used);
   if (ckpt.algorithm() != ctx_.cfg.algorithm() || ckpt.scenario() != ctx_.cfg.scenario()) {
@@ -267,7 +268,10 @@ int LearnerService::poll(std::chrono::nanoseconds wait) {
     // workers (DART episodes on a loaded machine) may always have a round ready, and its
     // evaluations, CSV lines, checkpoints and heartbeat must not wait for that to end.
     // Evaluated before the CSV line so that the line of this episode count shows it.
-    periodic_eval_->maybe_run(total_episodes(), algorithm_->policy().block());
+    {
+      const BusyScope busy(status_, periodic_eval_->due(total_episodes()));
+      periodic_eval_->maybe_run(total_episodes(), algorithm_->policy().block());
+    }
     log_metrics();
     maybe_checkpoint();
     if (monotonic_seconds() - last_status_s_ >= status_period) publish_status();
@@ -335,6 +339,7 @@ void LearnerService::maybe_checkpoint() {
 
 void LearnerService::checkpoint() {
   if (options_.run_dir.empty()) return;
+  const BusyScope busy(status_);
   proto::Checkpoint c;
   c.set_format_version(1);
   c.set_config_text(to_text(ctx_.cfg));

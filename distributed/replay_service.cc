@@ -56,6 +56,7 @@ std::string ReplayService::snapshot_path() const {
 }
 
 void ReplayService::restore_snapshot() {
+  const BusyScope busy(status_);
   const std::string path = snapshot_path();
   if (!std::filesystem::exists(path)) return;
   try {
@@ -75,6 +76,7 @@ void ReplayService::restore_snapshot() {
 }
 
 void ReplayService::snapshot() {
+  const BusyScope busy(status_);
   if (options_.run_dir.empty()) return;
   const double t0 = monotonic_seconds();
   const std::string out = encode_service_snapshot_head(

@@ -121,6 +121,13 @@ void StatusPublisher::publish() {
   last_publish_s_ = monotonic_seconds();
 }
 
+void StatusPublisher::set_busy(bool busy) {
+  msg_.busy = busy;
+  // Cleared with the role's next status, which carries fresh counters (a busy=false status
+  // now would carry those from before a restore).
+  if (busy) publish();
+}
+
 bool StatusPublisher::publish_every(double period_s) {
   if (monotonic_seconds() - last_publish_s_ < period_s) return false;
   publish();

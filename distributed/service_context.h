@@ -83,12 +83,33 @@ class StatusPublisher {
   void publish();
   // publish() if `period_s` passed since the last one; true if it published.
   bool publish_every(double period_s);
+  // Status.busy set (published at once) or cleared (sent with the next publish()): launch's
+  // watchdog allows --busy-timeout instead of --hang-timeout while the last status it
+  // received says busy.
+  void set_busy(bool busy);
 
  private:
   dds::Writer<cimarl_msg_Status> writer_;
   std::string run_id_, experiment_text_, role_;
   cimarl_msg_Status msg_{};
   double last_publish_s_ = -1e9;
+};
+
+// Marks a role busy (StatusPublisher::set_busy) for the life of the scope, if `busy`.
+class BusyScope {
+ public:
+  explicit BusyScope(StatusPublisher& status, bool busy = true)
+      : status_(busy ? &status : nullptr) {
+    if (status_ != nullptr) status_->set_busy(true);
+  }
+  ~BusyScope() {
+    if (status_ != nullptr) status_->set_busy(false);
+  }
+  BusyScope(const BusyScope&) = delete;
+  BusyScope& operator=(const BusyScope&) = delete;
+
+ private:
+  StatusPublisher* status_;
 };
 
 // Waits on the read conditions of several readers at once (one waitset, no spinning).

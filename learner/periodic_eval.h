@@ -23,6 +23,8 @@ class PeriodicEval {
   bool enabled() const { return every_ > 0; }
   // A run resumed at `episodes`: the next evaluation is at the next multiple of N after it.
   void resume_at(int64_t episodes);
+  // True if maybe_run(episodes, ...) would evaluate.
+  bool due(int64_t episodes) const { return every_ > 0 && episodes >= next_; }
   // Evaluates `policy_block` when `episodes` reached the next multiple of N; true if it did.
   bool maybe_run(int64_t episodes, const nn::Params& policy_block);
   // eval/episode, eval/<metric>..., eval/return: the last evaluation (0 before the first);

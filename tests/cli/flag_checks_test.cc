@@ -43,7 +43,7 @@ TEST(CliFlags, RefusesOutOfRangeValuesBeforeStarting) {
       {"launch " + kConfig + " --out " + out + " --restart-window 0",
        "--restart-window: 0 is not allowed, must be > 0"},
       {"launch " + kConfig + " --out " + out + " --grace -1",
-       "--grace: -1 is not allowed, must be > 0"},
+       "--grace: -1 is not allowed, must be in 0.01..300"},
       {"launch " + kConfig + " --out " + out + " --domain 233",
        "--domain: 233 is not allowed, must be in 0..232"},
       {"train " + kConfig + " --out " + out + " --seed -3",
