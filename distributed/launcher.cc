@@ -264,6 +264,11 @@ void Launcher::kill_hung_children() {
     c.killed_for = reason;
     spdlog::warn("launch: {} (pid {}) {}; SIGKILL", c.name, c.pid, c.killed_for);
     kill(c.pid, SIGKILL);
+    // The others may be silent because of this one (a reliable write waiting on a stopped
+    // reader until its lease ends): each gets a whole bound again from now.
+    for (Child& other : children_) {
+      if (&other != &c && other.running) other.heard_s = std::max(other.heard_s, now);
+    }
   }
 }
 

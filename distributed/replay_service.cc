@@ -200,7 +200,15 @@ void ReplayService::serve() {
     msg.batch_index = req.next_batch;
     msg.replay_size = static_cast<uint64_t>(buffer_.size());
     msg.transitions = dds::borrow_rows(ctx_.layout, batch_rows_.data(), req.batch_size);
-    if (!batches_writer_.write_retrying(msg, kServeWriteAttempts)) {
+    // A learner that does not take its batches (stopped, or gone and its lease not yet over)
+    // holds each attempt up to max_blocking_time: replay says it is busy meanwhile, so that
+    // launch's watchdog does not take it for hung (docs/distributed.md, Watchdog).
+    bool written = false;
+    for (int attempt = 0; attempt < kServeWriteAttempts && !written; ++attempt) {
+      written = batches_writer_.write(msg) == dds::WriteResult::kWritten;
+      if (!written) status_.set_busy(true);
+    }
+    if (!written) {
       // The learner that asked is gone (or stuck): its request is abandoned.
       ++dropped_requests_;
       spdlog::warn(
@@ -215,6 +223,7 @@ void ReplayService::serve() {
     served_any = true;
     if (++req.next_batch == req.n_batches) pending_.pop_front();
   }
+  if (status_.message().busy) status_.set_busy(false);  // sent with the next status
   // Workers waiting for insert budget learn of it at once, not at the next heartbeat.
   if (served_any && monotonic_seconds() - last_budget_status_s_ > kBudgetStatusMinPeriodS) {
     publish_status();
