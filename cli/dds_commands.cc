@@ -69,6 +69,8 @@ void run_dds_config(const DdsConfigArgs& args) {
     throw std::invalid_argument("dds-config: --role " + args.role + " needs --secure DIR");
   }
   config.validate();  // throws naming the field, before this host is looked at
+  dds::check_peers_on_interface(
+      config.peers, dds::interface_broadcast_addresses(args.interface_name), args.interface_name);
   char hostname[256] = {};
   if (gethostname(hostname, sizeof(hostname) - 1) != 0) hostname[0] = '\0';
   const dds::CompletedPeers completed = dds::complete_peers(

@@ -165,6 +165,12 @@ void register_launch_command(CLI::App& app, CommandContext& ctx) {
                   "Longest delay before a restart, seconds")
       ->capture_default_str()
       ->check(above(0));
+  cmd->add_option("--log-max-mb", a->log_max_mb,
+                  "Each child's log (<out>/logs/<child>.log) is renamed to <child>.log.1 past "
+                  "this many MB and a new one begun, so a flood of log lines cannot fill the "
+                  "disk; 0: never")
+      ->capture_default_str()
+      ->check(in_real_range(0, 1e6));
   cmd->add_flag("--no-progress", a->no_progress, "No live progress line");
   add_secure_option(cmd, a->secure);  // children: their role's identity; launcher: launcher/
   cmd->callback([a, &ctx] { run_launch(*a, ctx); });

@@ -17,6 +17,12 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
       ->capture_default_str();
+  double log_max_mb = 0;
+  app.add_option("--log-max-mb", log_max_mb,
+                 "When stderr is a file: past this many MB it is renamed to <file>.1 and a new "
+                 "one begun (launch passes its own --log-max-mb to the roles); 0: never")
+      ->capture_default_str()
+      ->check(cimarl::cli::in_real_range(0, 1e6));
 
   cimarl::cli::CommandContext ctx;
   cimarl::cli::register_sim_commands(app, ctx);
@@ -30,7 +36,10 @@ int main(int argc, char** argv) {
   // Every numeric flag of every command is range-checked while parsing (cli/flag_checks.h).
   cimarl::cli::require_range_checks(app);
 
-  app.parse_complete_callback([&] { cimarl::init_logging(log_level); });
+  app.parse_complete_callback([&] {
+    cimarl::init_logging(log_level);
+    cimarl::set_log_max_bytes(static_cast<uint64_t>(log_max_mb * 1024 * 1024));
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

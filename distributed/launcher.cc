@@ -28,6 +28,7 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "common/dds/dds_log.h"
 #include "common/dds/endpoint.h"
 #include "common/dds/participant.h"
 #include "common/files.h"
@@ -123,8 +124,17 @@ class Launcher {
   int64_t last_updates_ = 0;
 };
 
+// A number as a flag's value, without losing digits.
+std::string flag_number(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.17g", x);
+  return buf;
+}
+
 std::vector<std::string> Launcher::child_argv(const Child& c) const {
   std::vector<std::string> argv = {exe_,
+                                   "--log-max-mb",
+                                   flag_number(options_.log_max_mb),
                                    c.role,
                                    config_path_,
                                    "--domain",
@@ -168,6 +178,8 @@ void Launcher::spawn(Child& c) {
       dup2(fd, STDERR_FILENO);
       close(fd);
     }
+    // Nothing of the launcher's reaches the role: its DDS sockets stay its own.
+    close_range(3, ~0U, 0);
     std::vector<char*> cargv;
     for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
     cargv.push_back(nullptr);
@@ -412,6 +424,14 @@ nlohmann::json Launcher::combined() const {
     dropped[dds::drop_reason_name(f.reason)] = n;
   }
   j["dropped"] = dropped;
+  // DDS Security's refusals, over every process of the run and launch itself (--secure).
+  const dds::DdsLogCounts own = dds::dds_log_counts();
+  uint64_t handshakes = own.handshakes_refused, permissions = own.permissions_refused;
+  for (const auto& [key, s] : statuses_) {
+    handshakes += s.msg.security_handshakes_refused;
+    permissions += s.msg.security_permissions_refused;
+  }
+  j["security_refused"] = {{"handshakes", handshakes}, {"permissions", permissions}};
   j["pids"] = pids;
   // How old the replay and learner counters above are (-1: none yet): a killed role's last
   // counters stand until its successor reports.

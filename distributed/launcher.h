@@ -37,6 +37,8 @@ struct LaunchOptions {
   double hang_timeout_s = 10;
   double busy_timeout_s = 120;
   std::string secure;  // security directory (absolute), empty: no DDS Security
+  // Each child's log (<run>/logs/<name>.log) is rotated to <name>.log.1 past this size.
+  double log_max_mb = 64;
 };
 
 // Runs replay, learner and options.workers workers in `run_dir` (made if missing) with

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "common/algorithm_info.h"
+#include "common/dds/dds_log.h"
 #include "common/dds/error.h"
 #include "sim/env.h"
 
@@ -116,6 +117,10 @@ void StatusPublisher::publish() {
   timespec now{};
   clock_gettime(CLOCK_REALTIME, &now);
   msg_.timestamp_ns = static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
+  dds::flush_dds_log();
+  const dds::DdsLogCounts log = dds::dds_log_counts();
+  msg_.security_handshakes_refused = log.handshakes_refused;
+  msg_.security_permissions_refused = log.permissions_refused;
   // KEEP_LAST: never blocks for long; a timeout only means a slow reader, try next time.
   writer_.write(msg_);
   last_publish_s_ = monotonic_seconds();

@@ -1,6 +1,7 @@
 # cimarl_dds: the transport layer over Cyclone DDS (docs/dds.md).
 cimarl_library(cimarl_dds
   allocator.cc error.cc dds_config.cc participant.cc security.cc topics.cc endpoint.cc messages.cc
+  loopback_sockets.cc dds_log.cc
   validation.cc)
 target_link_libraries(cimarl_dds PUBLIC cimarl_idl CycloneDDS::ddsc cimarl_common)
 

@@ -33,6 +33,19 @@ void validate_peer_address(const std::string& peer) {
   if (inet_pton(AF_INET, peer.c_str(), &parsed) != 1) {
     throw DdsError("peer '" + peer + "' is not an IPv4 address");
   }
+  // A peer is one host: discovery sent to these would reach every host of a network, or
+  // none (Cyclone's unicast discovery expects one address per peer).
+  const uint32_t a = ntohl(parsed.s_addr);
+  if ((a >> 24) == 0) {
+    throw DdsError("peer '" + peer + "' is a wildcard address (0.0.0.0/8), not a host");
+  }
+  if (a == 0xffffffffu) throw DdsError("peer '" + peer + "' is the broadcast address, not a host");
+  if ((a >> 28) == 0xe) {
+    throw DdsError("peer '" + peer + "' is a multicast address (224.0.0.0/4), not a host");
+  }
+  if ((a >> 28) == 0xf) {
+    throw DdsError("peer '" + peer + "' is a reserved address (240.0.0.0/4), not a host");
+  }
 }
 
 std::string duration_text(double seconds) {
@@ -226,6 +239,45 @@ CompletedPeers complete_peers(const std::vector<std::string>& peers,
   return out;
 }
 
+std::vector<std::string> interface_broadcast_addresses(const std::string& interface_name) {
+  std::vector<std::string> addresses;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return addresses;
+  for (const ifaddrs* it = list; it != nullptr; it = it->ifa_next) {
+    if (it->ifa_addr == nullptr || it->ifa_addr->sa_family != AF_INET ||
+        interface_name != it->ifa_name || it->ifa_netmask == nullptr) {
+      continue;
+    }
+    // The subnet's broadcast address from address and mask (ifa_broadaddr is not reliable:
+    // an address added without `brd` reports its own address there). /31 and /32 have none.
+    const uint32_t addr =
+        ntohl(reinterpret_cast<const sockaddr_in*>(it->ifa_addr)->sin_addr.s_addr);
+    const uint32_t mask =
+        ntohl(reinterpret_cast<const sockaddr_in*>(it->ifa_netmask)->sin_addr.s_addr);
+    if (~mask <= 1u) continue;
+    in_addr broadcast{};
+    broadcast.s_addr = htonl(addr | ~mask);
+    char text[INET_ADDRSTRLEN] = {};
+    if (inet_ntop(AF_INET, &broadcast, text, sizeof(text)) != nullptr) {
+      addresses.emplace_back(text);
+    }
+  }
+  freeifaddrs(list);
+  return addresses;
+}
+
+void check_peers_on_interface(const std::vector<std::string>& peers,
+                              const std::vector<std::string>& broadcast_addresses,
+                              const std::string& interface_name) {
+  for (const std::string& peer : peers) {
+    if (std::find(broadcast_addresses.begin(), broadcast_addresses.end(), peer) !=
+        broadcast_addresses.end()) {
+      throw DdsError("peer '" + peer + "' is the broadcast address of interface " + interface_name +
+                     ", not a host");
+    }
+  }
+}
+
 std::vector<std::string> interface_addresses(const std::string& interface_name) {
   std::vector<std::string> addresses;
   ifaddrs* list = nullptr;
@@ -287,9 +339,10 @@ EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, const st
   }
   if (security != nullptr) {
     return {loopback_config_xml(max_participants, {}, security),
-            "built-in loopback configuration with DDS Security (role " + security->role + ")"};
+            "built-in loopback configuration with DDS Security (role " + security->role + ")",
+            true};
   }
-  return {loopback_config_xml(max_participants), "built-in loopback configuration"};
+  return {loopback_config_xml(max_participants), "built-in loopback configuration", true};
 }
 
 EffectiveDdsConfig resolve_dds_config(const std::string& explicit_file, int domain_id,

@@ -89,11 +89,23 @@ CompletedPeers complete_peers(const std::vector<std::string>& peers,
 // IPv4 addresses of a network interface of this host (empty if it has none or no such
 // interface exists).
 std::vector<std::string> interface_addresses(const std::string& interface_name);
+// The broadcast addresses of its IPv4 subnets, from address and mask (10.0.0.255 for
+// 10.0.0.1/24; none for /31 and /32).
+std::vector<std::string> interface_broadcast_addresses(const std::string& interface_name);
+// Throws DdsError if a peer is one of `broadcast_addresses` (those of `interface_name`).
+// MultiHostConfig::validate refuses 0.0.0.0/8, 255.255.255.255, multicast and 240.0.0.0/4
+// wherever it runs; a subnet's broadcast address is known only on a host of that subnet.
+void check_peers_on_interface(const std::vector<std::string>& peers,
+                              const std::vector<std::string>& broadcast_addresses,
+                              const std::string& interface_name);
 
 // The configuration a process hands to dds_create_domain, and where it came from.
 struct EffectiveDdsConfig {
   std::string text;    // XML, or a Cyclone URI list (file://...), as dds_create_domain takes
   std::string source;  // "built-in loopback configuration", "file X", "CYCLONEDDS_URI=..."
+  // The built-in loopback configuration: Domain::open binds the domain's sockets to `lo`
+  // (common/dds/loopback_sockets.h). A user's configuration is used as it is.
+  bool loopback_only = false;
 };
 
 // Order: `explicit_file` (--dds-config) > `env_uri` (CYCLONEDDS_URI, empty = unset) >

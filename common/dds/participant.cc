@@ -2,8 +2,12 @@
 
 #include <map>
 #include <mutex>
+#include <set>
+#include <utility>
 
+#include "common/dds/dds_log.h"
 #include "common/dds/error.h"
+#include "common/dds/loopback_sockets.h"
 
 namespace cimarl::dds {
 namespace {
@@ -37,6 +41,11 @@ std::shared_ptr<Domain> Domain::open(int domain_id, const EffectiveDdsConfig& co
       return live;
     }
   }
+  install_dds_log_sink();
+  // The sockets Cyclone opens for this domain are the UDP sockets that are new afterwards
+  // (domains are only created here, under the registry lock).
+  const auto sockets_before =
+      config.loopback_only ? udp_sockets() : std::set<std::pair<int, uint64_t>>{};
   const dds_entity_t handle = dds_create_domain(domain_id, config.text.c_str());
   if (handle < 0) {
     throw DdsError("creating domain " + std::to_string(domain_id) + " from the " + config.source +
@@ -46,6 +55,18 @@ std::shared_ptr<Domain> Domain::open(int domain_id, const EffectiveDdsConfig& co
                    handle);
   }
   std::shared_ptr<Domain> domain(new Domain(domain_id, handle, config));
+  if (config.loopback_only) {
+    std::set<std::pair<int, uint64_t>> created;
+    for (const auto& s : udp_sockets()) {
+      if (sockets_before.count(s) == 0) created.insert(s);
+    }
+    if (created.empty()) {
+      throw DdsError("domain " + std::to_string(domain_id) +
+                     ": found no UDP socket of Cyclone's to bind to loopback");
+    }
+    bind_to_device(created, "lo");  // throws; `domain` deletes the domain on the way out
+    domain->loopback_sockets_ = static_cast<int>(created.size());
+  }
   domains[domain_id] = domain;
   return domain;
 }

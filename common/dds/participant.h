@@ -27,6 +27,8 @@ class Domain {
   int id() const { return domain_id_; }
   dds_entity_t handle() const { return handle_; }
   const EffectiveDdsConfig& config() const { return config_; }
+  // UDP sockets bound to the device `lo` (config().loopback_only), else 0.
+  int loopback_sockets() const { return loopback_sockets_; }
 
  private:
   Domain(int domain_id, dds_entity_t handle, EffectiveDdsConfig config);
@@ -34,6 +36,7 @@ class Domain {
   int domain_id_;
   dds_entity_t handle_;
   EffectiveDdsConfig config_;
+  int loopback_sockets_ = 0;
 };
 
 // What a role needs to join DDS: mirrors config.proto's DdsConfig.

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -235,6 +236,51 @@ TEST(DdsConfig, MultiHostConfigRefusesWhatDoesNotFitCyclonesPorts) {
   EXPECT_THAT(refusal(config), HasSubstr("lease duration must be in"));
   config.lease_duration_s = 2.5;
   EXPECT_THAT(multihost_config_xml(config), HasSubstr("<LeaseDuration>2500 ms</LeaseDuration>"));
+}
+
+// A peer is one host: the wildcard, broadcast and multicast addresses are refused by name,
+// by validate() and by the command (nothing written); a subnet's broadcast address is
+// refused where the interface is known.
+TEST(DdsConfig, RefusesWildcardBroadcastAndMulticastPeers) {
+  MultiHostConfig config;
+  config.interface_name = "eth0";
+  const auto refusal = [&](const std::string& peer) {
+    config.peers = {"10.0.0.1", peer};
+    try {
+      config.validate();
+      return std::string();
+    } catch (const DdsError& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_THAT(refusal("0.0.0.0"), HasSubstr("peer '0.0.0.0' is a wildcard address"));
+  EXPECT_THAT(refusal("0.1.2.3"), HasSubstr("wildcard address (0.0.0.0/8)"));
+  EXPECT_THAT(refusal("255.255.255.255"), HasSubstr("peer '255.255.255.255' is the broadcast"));
+  EXPECT_THAT(refusal("224.0.0.1"), HasSubstr("peer '224.0.0.1' is a multicast address"));
+  EXPECT_THAT(refusal("239.255.0.1"), HasSubstr("multicast address (224.0.0.0/4)"));
+  EXPECT_THAT(refusal("240.0.0.1"), HasSubstr("reserved address"));
+  EXPECT_EQ(refusal("10.0.0.255"), "");  // a host or a broadcast: only the interface knows
+  EXPECT_EQ(refusal("223.255.255.254"), "");
+  EXPECT_THROW(check_peers_on_interface({"10.0.0.1", "10.0.0.255"}, {"10.0.0.255"}, "eth0"),
+               DdsError);
+  EXPECT_NO_THROW(check_peers_on_interface({"10.0.0.1", "10.0.0.2"}, {"10.0.0.255"}, "eth0"));
+  // lo is 127.0.0.1/8: its subnet's broadcast address, from address and mask.
+  const std::vector<std::string> lo_broadcast = interface_broadcast_addresses("lo");
+  EXPECT_NE(std::find(lo_broadcast.begin(), lo_broadcast.end(), "127.255.255.255"),
+            lo_broadcast.end());
+  EXPECT_EQ(std::find(lo_broadcast.begin(), lo_broadcast.end(), "127.0.0.1"), lo_broadcast.end());
+
+  const std::string out = temp_path("dds-config-peers.xml");
+  const std::string log = temp_path("dds-config-peers.log");
+  for (const std::string peer : {"0.0.0.0", "255.255.255.255", "239.255.0.1", "127.255.255.255"}) {
+    const std::string command = std::string(CIMARL_BINARY) +
+                                " dds-config --interface lo --peers 127.0.0.1," + peer + " --out " +
+                                out + " 2>" + log;
+    EXPECT_NE(std::system(command.c_str()), 0) << command;
+    EXPECT_THAT(read_file(log), HasSubstr("peer '" + peer + "' is ")) << command;
+    EXPECT_FALSE(std::filesystem::exists(out)) << command;
+  }
+  std::remove(log.c_str());
 }
 
 TEST(DdsConfig, DiscoveryLoadIsPeersTimesIndicesPerAnnouncement) {

@@ -14,6 +14,12 @@ add_test(NAME system.netns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/netns_test.sh $<T
          ${PROJECT_SOURCE_DIR}/configs/maddpg_simple_spread.pbtxt)
 set_tests_properties(system.netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 ENVIRONMENT "CYCLONEDDS_URI=")
 
+# Loopback that is loopback: under the built-in configuration nothing from another interface
+# reaches a role, repeated Cyclone lines are rate-limited and role logs rotated (root, netns).
+add_test(NAME system.loopback COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/loopback_test.sh
+         $<TARGET_FILE:cimarl> ${PROJECT_SOURCE_DIR}/configs/maddpg_simple_spread.pbtxt)
+set_tests_properties(system.loopback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 170 ENVIRONMENT "CYCLONEDDS_URI=")
+
 # Many workers on simulated hosts (scale_test.sh, sim_hosts.sh): 4 namespaces on a bridge,
 # 8 workers; and a host's link taken down and brought back while another's never comes back.
 # Each starts 10 processes: the two never run at the same time on CI's 2 cores.

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
@@ -277,6 +278,77 @@ TEST_F(SystemSecure, PayloadOnTheWireIsEncrypted) {
   const std::string marker = "plaintext-marker-" + std::to_string(::getpid());
   EXPECT_GE(marker_on_the_wire("wire_plain", secure_domain(3), "", marker), 20);
   EXPECT_EQ(marker_on_the_wire("wire_secure", secure_domain(4), *dir_, marker), 0);
+}
+
+// 5. Refused peers are counted (Cyclone 0.10.2 only logs them; common/dds/dds_log.h): one with
+//    a certificate of another CA fails the handshake, a member of the run's CA under a
+//    weaker governance (topics unprotected) has every endpoint refused. Both show in
+//    status.jsonl's security_refused; nothing of theirs is stored.
+TEST_F(SystemSecure, RefusedHandshakesAndEndpointsAreCountedInStatusJsonl) {
+  const std::string scratch = temp_dir("secure_refusal_identities");
+  const std::string foreign = scratch + "/foreign", weak = scratch + "/weak";
+  const std::string make = "bash " + std::string(CIMARL_SOURCE_DIR) + "/deploy/make-security.sh " +
+                           foreign + " --roles learner > " + scratch + "/make.log 2>&1";
+  ASSERT_EQ(std::system(make.c_str()), 0) << read_file(scratch + "/make.log");
+  // The run's CA and identities, with a governance of unprotected topics signed by that CA.
+  const std::string weaken =
+      "cp -r " + *dir_ + " " + weak + " && sed -i -e 's#>true</enable_#>false</enable_#' -e " +
+      "'s#<metadata_protection_kind>ENCRYPT#<metadata_protection_kind>NONE#' -e " +
+      "'s#<data_protection_kind>ENCRYPT#<data_protection_kind>NONE#' " + weak +
+      "/governance.xml && openssl smime -sign -text -in " + weak + "/governance.xml -out " + weak +
+      "/governance.p7s -signer " + weak + "/ca.pem -inkey " + weak + "/ca.key > " + scratch +
+      "/weak.log 2>&1";
+  ASSERT_EQ(std::system(weaken.c_str()), 0) << read_file(scratch + "/weak.log");
+
+  LaunchedRun run("refused", secure_domain(5), *dir_);
+  ASSERT_TRUE(run.wait_for_updates(3, seconds(40))) << run.status() << "\n" << run.output();
+  auto refused = [&](const char* kind) -> int64_t {
+    const json s = run.status();
+    return s.is_null() ? -1 : s["security_refused"][kind].get<int64_t>();
+  };
+  EXPECT_EQ(refused("handshakes"), 0);
+  EXPECT_EQ(refused("permissions"), 0);
+  // Each joins as a role's process would (`cimarl <role> --secure DIR`), after the run's roles.
+  // A refused handshake is logged by the side with the larger adjusted GUID (its high bits are
+  // the SHA-256 of the certificate's subject): CN=cimarl-worker's is the largest of
+  // make-security.sh's subjects, so the run's worker logs an outsider that is not a worker.
+  const std::string run_id = run.context().identity.run_id;
+  auto join = [&](const std::string& security_dir, const std::string& role) {
+    std::vector<std::string> args = {CIMARL_BINARY,
+                                     role,
+                                     run.config_path(),
+                                     "--domain",
+                                     std::to_string(run.domain()),
+                                     "--max-participants",
+                                     "8",
+                                     "--secure",
+                                     security_dir,
+                                     "--run-id",
+                                     run_id};
+    if (role == "worker") {
+      args.insert(args.end(), {"--worker-id", "1002"});
+    } else {
+      args.insert(args.end(), {"--out", scratch + "/" + role + "_run"});
+    }
+    return std::make_unique<LaunchProcess>(args, scratch + "/" + role + ".out");
+  };
+  {
+    const auto outsider = join(foreign, "learner");
+    EXPECT_TRUE(wait_until([&] { return refused("handshakes") > 0; }, seconds(30)))
+        << run.status() << "\n"
+        << read_file(scratch + "/learner.out");
+  }
+  {
+    const auto weak_member = join(weak, "worker");
+    EXPECT_TRUE(wait_until([&] { return refused("permissions") > 0; }, seconds(30)))
+        << run.status() << "\n"
+        << read_file(scratch + "/worker.out");
+  }
+  EXPECT_EQ(run.stop(), 130);
+  const json last = run.status();
+  ASSERT_FALSE(last.is_null());
+  EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
+  std::filesystem::remove_all(scratch);
 }
 
 // Refused before anything starts, naming the file.
