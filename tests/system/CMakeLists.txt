@@ -2,7 +2,8 @@
 # multi-process `cimarl launch` with faults, and two network namespaces (netns_test.sh).
 cimarl_test(system_test SOURCES inprocess_test.cc inprocess_turtlebot3_test.cc rogue_test.cc
             rogue_flood_test.cc
-            secure_test.cc launch_test.cc launch_watchdog_test.cc launch_tensorboard_test.cc
+            secure_test.cc launch_test.cc launch_watchdog_test.cc launch_nonfinite_test.cc
+            launch_tensorboard_test.cc
             saturated_learner_test.cc
             LIBS cimarl_replay_service cimarl_learner_service cimarl_rollout_service cimarl_trainer
                  nlohmann_json::nlohmann_json)
