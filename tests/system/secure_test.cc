@@ -349,6 +349,7 @@ TEST_F(SystemSecure, RefusedHandshakesAndEndpointsAreCountedInStatusJsonl) {
   ASSERT_FALSE(last.is_null());
   EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
   std::filesystem::remove_all(scratch);
+  std::filesystem::remove_all(run.dir());
 }
 
 // Refused before anything starts, naming the file.
