@@ -30,6 +30,7 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "common/dds/dds_log.h"
 #include "common/dds/endpoint.h"
 #include "common/dds/participant.h"
 #include "common/files.h"
@@ -52,6 +53,12 @@ struct Child {
   std::deque<double> failures;  // times of the deaths within the restart window
   double restart_at_s = -1;     // a restart is due then; -1: none pending
   std::string last_exit;        // how it ended last: "exit code 1", "killed by signal 9"
+  // Watchdog: when its last Status came (or when it was started), whether it said busy, and
+  // why launch killed it (empty: launch did not).
+  double heard_s = 0;
+  bool reported = false;
+  bool busy = false;
+  std::string killed_for;
 };
 
 struct StatusKey {
@@ -88,6 +95,7 @@ class Launcher {
   void reap(bool restart);
   void schedule_restart(Child& c);
   void start_due_restarts();
+  void kill_hung_children();
   std::string log_path(const Child& c) const { return run_dir_ + "/logs/" + c.name + ".log"; }
   std::string last_log_line(const Child& c) const;
   void take_statuses();
@@ -118,8 +126,17 @@ class Launcher {
   int64_t last_updates_ = 0;
 };
 
+// A number as a flag's value, without losing digits.
+std::string flag_number(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.17g", x);
+  return buf;
+}
+
 std::vector<std::string> Launcher::child_argv(const Child& c) const {
   std::vector<std::string> argv = {exe_,
+                                   "--log-max-mb",
+                                   flag_number(options_.log_max_mb),
                                    c.role,
                                    config_path_,
                                    "--domain",
@@ -167,6 +184,8 @@ void Launcher::spawn(Child& c) {
       dup2(fd, STDERR_FILENO);
       close(fd);
     }
+    // Nothing of the launcher's reaches the role: its DDS sockets stay its own.
+    close_range(3, ~0U, 0);
     std::vector<char*> cargv;
     for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
     cargv.push_back(nullptr);
@@ -175,6 +194,9 @@ void Launcher::spawn(Child& c) {
   }
   c.pid = pid;
   c.running = true;
+  c.heard_s = monotonic_seconds();
+  c.reported = c.busy = false;
+  c.killed_for.clear();
   spdlog::info("launch: started {} (pid {}){}", c.name, pid,
                c.restarts > 0 ? " restart " + std::to_string(c.restarts) : "");
   write_children_file();
@@ -205,6 +227,7 @@ void Launcher::reap(bool restart) {
       c.running = false;
       c.last_exit = WIFSIGNALED(wstatus) ? "killed by signal " + std::to_string(WTERMSIG(wstatus))
                                          : "exit code " + std::to_string(WEXITSTATUS(wstatus));
+      if (!c.killed_for.empty()) c.last_exit += " by launch: " + c.killed_for;
       if (restart && !stopping_) {
         schedule_restart(c);
       } else {
@@ -240,6 +263,33 @@ void Launcher::schedule_restart(Child& c) {
       options_.restart_window_s);
 }
 
+// A child that stopped reporting (stopped, deadlocked, stuck in a system call) is killed;
+// reap() then restarts it like one that died.
+void Launcher::kill_hung_children() {
+  if (options_.hang_timeout_s <= 0) return;
+  const double now = monotonic_seconds();
+  for (Child& c : children_) {
+    if (!c.running || !c.killed_for.empty()) continue;
+    const bool lenient = c.busy || !c.reported;
+    const double limit = lenient ? options_.busy_timeout_s : options_.hang_timeout_s;
+    const double silent = now - c.heard_s;
+    if (silent <= limit) continue;
+    char reason[192];
+    std::snprintf(reason, sizeof(reason), "hung: no status for %.1f s (%s %g s)", silent,
+                  !c.reported ? "none since its start, --busy-timeout"
+                              : (c.busy ? "last said busy, --busy-timeout" : "--hang-timeout"),
+                  limit);
+    c.killed_for = reason;
+    spdlog::warn("launch: {} (pid {}) {}; SIGKILL", c.name, c.pid, c.killed_for);
+    kill(c.pid, SIGKILL);
+    // The others may be silent because of this one (a reliable write waiting on a stopped
+    // reader until its lease ends): each gets a whole bound again from now.
+    for (Child& other : children_) {
+      if (&other != &c && other.running) other.heard_s = std::max(other.heard_s, now);
+    }
+  }
+}
+
 void Launcher::start_due_restarts() {
   const double now = monotonic_seconds();
   for (Child& c : children_) {
@@ -268,6 +318,15 @@ void Launcher::take_statuses() {
   const double now = monotonic_seconds();
   status_reader_->take([&](const cimarl_msg_Status& m) {
     if (!accept_status(*ctx_, m, drops_)) return;
+    for (Child& c : children_) {  // the watchdog's heartbeat
+      if (c.running && c.pid == m.process_id && c.role == m.role) {
+        c.heard_s = now;
+        c.reported = true;
+        c.busy = m.busy;
+      }
+    }
+    // A busy status may be sent before a restore: its counters are not the role's.
+    if (m.busy) return;
     const StatusKey key{m.role, m.instance_id, m.process_id};
     auto it = statuses_.find(key);
     if (it == statuses_.end()) {
@@ -351,6 +410,10 @@ nlohmann::json Launcher::combined() const {
                      {"p90", learner ? learner->policy_lag_p90 : 0},
                      {"max", learner ? learner->policy_lag_max : 0}};
   j["learner_wait_fraction"] = learner ? learner->wait_fraction : 0.0;
+  // Learner steps that met non-finite values (a restarted learner counts from 0 again).
+  j["nonfinite"] = {{"losses", learner ? learner->nonfinite_losses : 0},
+                    {"gradients", learner ? learner->nonfinite_gradients : 0},
+                    {"weights", learner ? learner->nonfinite_weights : 0}};
   j["episode_return"] = reporting > 0 ? ret / reporting : 0.0;
   // One key per metric of the scenario: episode_coverage, episode_distance, ...
   for (size_t k = 0; k < metrics.size(); ++k) {
@@ -367,6 +430,14 @@ nlohmann::json Launcher::combined() const {
     dropped[dds::drop_reason_name(f.reason)] = n;
   }
   j["dropped"] = dropped;
+  // DDS Security's refusals, over every process of the run and launch itself (--secure).
+  const dds::DdsLogCounts own = dds::dds_log_counts();
+  uint64_t handshakes = own.handshakes_refused, permissions = own.permissions_refused;
+  for (const auto& [key, s] : statuses_) {
+    handshakes += s.msg.security_handshakes_refused;
+    permissions += s.msg.security_permissions_refused;
+  }
+  j["security_refused"] = {{"handshakes", handshakes}, {"permissions", permissions}};
   j["pids"] = pids;
   // How old the replay and learner counters above are (-1: none yet): a killed role's last
   // counters stand until its successor reports.
@@ -482,6 +553,7 @@ int Launcher::run() {
   while (!stop_.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     take_statuses();
+    kill_hung_children();
     reap(true);
     if (given_up_ != nullptr) break;
     start_due_restarts();

@@ -56,6 +56,7 @@ std::string ReplayService::snapshot_path() const {
 }
 
 void ReplayService::restore_snapshot() {
+  const BusyScope busy(status_);
   const std::string path = snapshot_path();
   if (!std::filesystem::exists(path)) return;
   try {
@@ -76,6 +77,7 @@ void ReplayService::restore_snapshot() {
 }
 
 void ReplayService::snapshot() {
+  const BusyScope busy(status_);
   if (options_.run_dir.empty()) return;
   const double t0 = monotonic_seconds();
   const std::string out = encode_service_snapshot_head(
@@ -201,7 +203,15 @@ void ReplayService::serve() {
     msg.batch_index = req.next_batch;
     msg.replay_size = static_cast<uint64_t>(buffer_.size());
     msg.transitions = dds::borrow_rows(ctx_.layout, batch_rows_.data(), req.batch_size);
-    if (!batches_writer_.write_retrying(msg, kServeWriteAttempts)) {
+    // A learner that does not take its batches (stopped, or gone and its lease not yet over)
+    // holds each attempt up to max_blocking_time: replay says it is busy meanwhile, so that
+    // launch's watchdog does not take it for hung (docs/distributed.md, Watchdog).
+    bool written = false;
+    for (int attempt = 0; attempt < kServeWriteAttempts && !written; ++attempt) {
+      written = batches_writer_.write(msg) == dds::WriteResult::kWritten;
+      if (!written) status_.set_busy(true);
+    }
+    if (!written) {
       // The learner that asked is gone (or stuck): its request is abandoned.
       ++dropped_requests_;
       spdlog::warn(
@@ -216,6 +226,7 @@ void ReplayService::serve() {
     served_any = true;
     if (++req.next_batch == req.n_batches) pending_.pop_front();
   }
+  if (status_.message().busy) status_.set_busy(false);  // sent with the next status
   // Workers waiting for insert budget learn of it at once, not at the next heartbeat.
   if (served_any && monotonic_seconds() - last_budget_status_s_ > kBudgetStatusMinPeriodS) {
     publish_status();

@@ -27,6 +27,13 @@ class PeriodicEval {
   // A run resumed at `episodes`: the next evaluation of each schedule is at the next
   // multiple of its period after it.
   void resume_at(int64_t episodes);
+  // True if maybe_run(episodes, ...) would evaluate.
+  bool due(int64_t episodes) const {
+    for (const Schedule& s : schedules_) {
+      if (episodes >= s.next) return true;
+    }
+    return false;
+  }
   // Evaluates `policy_block` for every schedule whose next multiple `episodes` reached;
   // true if one did.
   bool maybe_run(int64_t episodes, const nn::Params& policy_block);
