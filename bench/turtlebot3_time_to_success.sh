@@ -6,7 +6,7 @@
 # all with the same config and seed. The runs evaluate 100 greedy episodes every EVERY
 # (default 200) training episodes (train.eval2_*), and a run is stopped at its first
 # evaluation at or above LEVEL. Wall time is the run's own `wall_s` column (it includes the
-# evaluations, whose share is printed); env steps are training steps only.
+# evaluations); env steps are training steps only.
 #   bash bench/turtlebot3_time_to_success.sh [ALGORITHM] [SEED]     # default cimaddpg 1
 # MODES (default "train1 train2 launch1"), LEVEL, EVERY, MAX_EPISODES (6000), CIMARL_BIN,
 # CIMARL_RUNS (default runs/) as usual. Prints the machine, every command and one line a mode.

@@ -26,23 +26,8 @@ config::ExperimentConfig cfg_for(const std::string& algorithm) {
   return cfg;
 }
 
-// Noise rows with one-hot actions (valid for every algorithm), reward `reward` for every
-// agent, flags 0.
 std::vector<float> rows(Rng& rng, float reward) {
-  std::vector<float> r(static_cast<size_t>(kBatch) * kLayout.row_width());
-  for (int b = 0; b < kBatch; ++b) {
-    float* row = r.data() + static_cast<size_t>(b) * kLayout.row_width();
-    for (int k = 0; k < kLayout.row_width(); ++k) row[k] = static_cast<float>(rng.uniform(-1, 1));
-    for (int j = 0; j < kLayout.n_agents; ++j) {
-      float* act = row + kLayout.act_offset(j);
-      std::fill(act, act + kLayout.act_dim, 0.0f);
-      act[rng.below(kLayout.act_dim)] = 1.0f;
-      row[kLayout.reward_offset(j)] = reward;
-    }
-    row[kLayout.terminal_offset()] = 0.0f;
-  }
-  test_support::clear_agent_flags(kLayout, r.data(), kBatch);
-  return r;
+  return test_support::noise_rows(kLayout, kBatch, rng, reward);
 }
 
 float& at(std::vector<float>& r, int b, int offset) {

@@ -33,21 +33,7 @@ config::ExperimentConfig cfg_for(const std::string& algorithm) {
 // Rows with uniform values, one-hot actions, env reward `reward` for every agent and terminal
 // `terminal`.
 std::vector<float> rows(Rng& rng, float reward, float terminal) {
-  std::vector<float> r(static_cast<size_t>(kBatch) * kLayout.row_width());
-  for (int b = 0; b < kBatch; ++b) {
-    float* row = r.data() + static_cast<size_t>(b) * kLayout.row_width();
-    for (int k = 0; k < kLayout.row_width(); ++k) row[k] = static_cast<float>(rng.uniform(-1, 1));
-    for (int j = 0; j < kLayout.n_agents; ++j) {
-      // One-hot actions, as MAAC's categorical actors store them (Q_i = q_all_i . a_i).
-      float* act = row + kLayout.act_offset(j);
-      std::fill(act, act + kLayout.act_dim, 0.0f);
-      act[rng.below(kLayout.act_dim)] = 1.0f;
-      row[kLayout.reward_offset(j)] = reward;
-    }
-    row[kLayout.terminal_offset()] = terminal;
-  }
-  test_support::clear_agent_flags(kLayout, r.data(), static_cast<size_t>(kBatch));
-  return r;
+  return test_support::noise_rows(kLayout, kBatch, rng, reward, terminal);
 }
 
 // The same curiosity reward for every sample and agent.
@@ -176,7 +162,9 @@ TEST(DualCritic, CiMaacIntrinsicCriticLearnsAConstantCuriosityReward) {
   algo.set_intrinsic_reward(std::make_unique<ConstantReward>(0.5f));
   train(algo, 300, 0.0f, 1.0f, 22);
   EXPECT_NEAR(metric(algo, "agent0/q_in"), 0.5, 0.05);
-  EXPECT_GT(metric(algo, "agent0/critic_in_loss"), -1.0);  // reported
+  // Its loss is reported, and small once it has learned the constant.
+  EXPECT_GE(metric(algo, "agent0/critic_in_loss"), 0.0);
+  EXPECT_LT(metric(algo, "agent0/critic_in_loss"), 0.01);
   auto single_cfg = cimaac_cfg();
   single_cfg.mutable_curiosity()->set_dual_critic(false);
   Maac single(single_cfg, kLayout);

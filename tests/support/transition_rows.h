@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/random.h"
 #include "common/transition.h"
 
 namespace cimarl::test_support {
@@ -40,6 +41,27 @@ inline std::vector<float> filled_rows(const TransitionLayout& layout, uint32_t c
     std::fill_n(row + layout.frozen_offset(), layout.n_agents, v.frozen);
     row[layout.terminal_offset()] = v.terminal;
   }
+  return rows;
+}
+
+// `count` rows of uniform noise in [-1, 1] with one-hot actions (valid for every algorithm,
+// MAAC's categorical actors included), `reward` for every agent, `terminal`, and no agent ends.
+inline std::vector<float> noise_rows(const TransitionLayout& layout, int count, Rng& rng,
+                                     float reward, float terminal = 0.0f) {
+  const size_t width = static_cast<size_t>(layout.row_width());
+  std::vector<float> rows(static_cast<size_t>(count) * width);
+  for (int b = 0; b < count; ++b) {
+    float* row = rows.data() + static_cast<size_t>(b) * width;
+    for (size_t k = 0; k < width; ++k) row[k] = static_cast<float>(rng.uniform(-1, 1));
+    for (int j = 0; j < layout.n_agents; ++j) {
+      float* act = row + layout.act_offset(j);
+      std::fill(act, act + layout.act_dim, 0.0f);
+      act[rng.below(static_cast<uint64_t>(layout.act_dim))] = 1.0f;
+      row[layout.reward_offset(j)] = reward;
+    }
+    row[layout.terminal_offset()] = terminal;
+  }
+  clear_agent_flags(layout, rows.data(), static_cast<size_t>(count));
   return rows;
 }
 
