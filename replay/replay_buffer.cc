@@ -122,7 +122,12 @@ ReplayBuffer::HeaderInfo ReplayBuffer::read_header(std::string_view bytes,
     throw std::runtime_error(origin + ": replay snapshot header corrupted (checksum mismatch)");
   }
   const TransitionLayout layout{h.n_agents, h.obs_dim, h.act_dim};
-  if (h.n_agents <= 0 || h.obs_dim <= 0 || h.act_dim <= 0 || h.width != layout.row_width()) {
+  // The width of these shapes, in 64 bits: a damaged header's sizes must not overflow.
+  const auto positive = [](int32_t v) { return v > 0 && v <= (int32_t{1} << 20); };
+  const bool sizes_ok = positive(h.n_agents) && positive(h.obs_dim) && positive(h.act_dim);
+  const int64_t width =
+      sizes_ok ? int64_t{h.n_agents} * (2 * int64_t{h.obs_dim} + h.act_dim + 3) + 1 : -1;
+  if (!sizes_ok || width != h.width) {
     throw std::runtime_error(origin + ": replay snapshot header invalid (agents " +
                              std::to_string(h.n_agents) + ", obs " + std::to_string(h.obs_dim) +
                              ", act " + std::to_string(h.act_dim) + ", row width " +

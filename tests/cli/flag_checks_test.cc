@@ -78,9 +78,9 @@ TEST(CliFlags, RefusesOutOfRangeValuesBeforeStarting) {
        "--seed: 99999999999999999999 is not allowed, must be >= 0 (a decimal integer)"},
       {"eval " + out + " --seed 0b11", "--seed: 0b11 is not allowed, must be >= 0"},
       {"launch " + kConfig + " --out " + out + " --grace 0x1p3",
-       "--grace: 0x1p3 is not allowed, must be > 0 (a decimal number)"},
+       "--grace: 0x1p3 is not allowed, must be in 0.01..300 (a decimal number)"},
       {"launch " + kConfig + " --out " + out + " --grace 1e999",
-       "--grace: 1e999 is not allowed, must be > 0 (a decimal number)"},
+       "--grace: 1e999 is not allowed, must be in 0.01..300 (a decimal number)"},
   };
   for (const Refusal& r : refusals) {
     const auto result = run_cimarl(r.args);

@@ -144,8 +144,9 @@ double success_of(const testing::RunResult& r) {
 }
 
 // The task's settings learn (configs/ddpg_turtlebot3_nav.pbtxt as it is, 600 episodes, about
-// 170,000 env steps, 20-30 s of one core; at 450 episodes: 0.247 against 0.033): the greedy policy reaches clearly more goals than the run's untrained
-// policy on the same 50 test episodes. A behavioural check; it can fail.
+// 170,000 env steps, 20-30 s of one core; at 450 episodes: 0.247 against 0.033): the greedy policy
+// reaches clearly more goals than the run's untrained policy on the same 50 test episodes. A
+// behavioural check; it can fail.
 TEST(TurtleBot3Learning, TheGreedyPolicyBeatsTheUntrainedOneOnTheSameEpisodes) {
   const std::string dir = (std::filesystem::temp_directory_path() /
                            ("cimarl_cli_tb3_learns_" + std::to_string(::getpid())))

@@ -42,10 +42,11 @@ void read_block(FuzzReader& in, uint8_t flags, Owned& out, cimarl_msg_Transition
   b.n_agents = (flags & kOwnShape) != 0 ? static_cast<uint32_t>(l.n_agents) : in.u32();
   b.obs_dim = (flags & kOwnShape) != 0 ? static_cast<uint32_t>(l.obs_dim) : in.u32();
   b.act_dim = (flags & kOwnShape) != 0 ? static_cast<uint32_t>(l.act_dim) : in.u32();
-  // The row width of the declared sizes, N * (2 O + A + 1) + 1 (< 2^34 * 2^32: no overflow),
-  // then count rows; a product that would overflow is as good as too long (cut anyway).
+  // The row width of the declared sizes (row format 2, common/transition.h),
+  // N * (2 O + A + 3) + 1 (< 2^35 * 2^32: no overflow), then count rows; a product that would
+  // overflow is as good as too long (cut anyway).
   const uint64_t width =
-      static_cast<uint64_t>(b.n_agents) * (2 * static_cast<uint64_t>(b.obs_dim) + b.act_dim + 1) +
+      static_cast<uint64_t>(b.n_agents) * (2 * static_cast<uint64_t>(b.obs_dim) + b.act_dim + 3) +
       1;
   const uint64_t derived =
       width > UINT64_MAX / (b.count == 0 ? 1 : b.count) ? UINT64_MAX : width * b.count;
@@ -254,9 +255,11 @@ void check_accepted_block(const cimarl_msg_TransitionBlock& b, const TransitionL
   const size_t width = static_cast<size_t>(layout.row_width());
   CIMARL_FUZZ_CHECK(b.rows._length == static_cast<uint64_t>(b.count) * width);
   CIMARL_FUZZ_CHECK(dds::all_finite(b.rows._buffer, b.rows._length));
-  for (size_t i = 0; i < b.count; ++i) {
-    const float t = b.rows._buffer[i * width + layout.terminal_offset()];
-    CIMARL_FUZZ_CHECK(t == 0.0f || t == 1.0f);
+  for (size_t i = 0; i < b.count; ++i) {  // done, frozen and terminal: flags
+    for (size_t k = static_cast<size_t>(layout.done_offset()); k < width; ++k) {
+      const float t = b.rows._buffer[i * width + k];
+      CIMARL_FUZZ_CHECK(t == 0.0f || t == 1.0f);
+    }
   }
 }
 

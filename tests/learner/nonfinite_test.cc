@@ -12,6 +12,7 @@
 
 #include "learner/algorithm.h"
 #include "learner/state_io.h"
+#include "tests/support/transition_rows.h"
 
 namespace cimarl {
 namespace {
@@ -37,6 +38,7 @@ std::vector<float> batch(int size, Rng& rng) {
     }
     r[kLayout.terminal_offset()] = 0.0f;
   }
+  test_support::clear_agent_flags(kLayout, rows.data(), static_cast<size_t>(size));
   return rows;
 }
 
