@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 #include <unordered_set>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -107,22 +108,23 @@ TEST(SystemInProcess, TrainsWithCountsThatAgreeAndLearns) {
 
 // The worker's rows (common/transition.h) are what the wire carries, what replay's ring holds
 // and what the learner's updates read: compared with memcmp, row for row, while the ring wraps
-// and messages end between env steps.
-TEST(SystemInProcess, TransitionRowsArriveBitIdenticalInReplayAndLearner) {
+// and messages end between env steps. *out: the rows published.
+void rows_arrive_bit_identical(const std::string& scenario, int domain_key,
+                               std::vector<float>* out) {
   config::ExperimentConfig cfg;
   cfg.set_algorithm("maddpg");
-  cfg.set_scenario("simple_spread");
+  cfg.set_scenario(scenario);
   cfg.mutable_rollout()->set_envs(8);
   cfg.mutable_train()->set_batch_size(32);
   cfg.mutable_train()->set_warmup_transitions(300);
   cfg.mutable_train()->set_replay_capacity(1000);      // wraps twice below
   cfg.mutable_dds()->set_transitions_per_message(50);  // not a multiple of the 8 rows a step
-  cfg.mutable_dds()->set_run_id(test_run_id("rows"));
+  cfg.mutable_dds()->set_run_id(test_run_id("rows_" + scenario));
   cfg.mutable_dds()->set_status_period_ms(20);
   const ServiceContext ctx = make_service_context(cfg);
   const size_t width = static_cast<size_t>(ctx.layout.row_width());
   dds::ParticipantOptions po;
-  po.domain_id = test_domain(7);
+  po.domain_id = test_domain(domain_key);
   po.max_participants = 8;
   dds::Participant participant(po);
   // What the worker writes, as it is on the wire (a second reader of its transitions).
@@ -201,6 +203,33 @@ TEST(SystemInProcess, TransitionRowsArriveBitIdenticalInReplayAndLearner) {
   EXPECT_EQ(unknown, 0) << "of " << cfg.train().batch_size() << " rows in the learner's batch";
   // Not trivially equal: the rows differ from each other.
   EXPECT_GT(rows_written.size(), static_cast<size_t>(sent / 2));
+  *out = std::move(published);
+}
+
+TEST(SystemInProcess, TransitionRowsArriveBitIdenticalInReplayAndLearner) {
+  std::vector<float> rows;
+  rows_arrive_bit_identical("simple_spread", 7, &rows);
+}
+
+// The same path for rows with per-agent episode ends: the robots' done and frozen flags are
+// among the rows that arrive bit-identical.
+TEST(SystemInProcess, TurtleBot3RowsWithAgentEndsArriveBitIdentical) {
+  std::vector<float> rows;
+  rows_arrive_bit_identical("turtlebot3_nav", 30, &rows);
+  ASSERT_FALSE(rows.empty());
+  config::ExperimentConfig cfg;
+  cfg.set_scenario("turtlebot3_nav");
+  const sim::EnvSpec spec = sim::scenario_spec(cfg);
+  const TransitionLayout l{spec.n_agents, spec.obs_dim, spec.act_dim};
+  size_t done = 0, frozen = 0;
+  for (size_t t = 0; t < rows.size() / l.row_width(); ++t) {
+    for (int j = 0; j < l.n_agents; ++j) {
+      done += rows[t * l.row_width() + l.done_offset(j)] == 1.0f;
+      frozen += rows[t * l.row_width() + l.frozen_offset(j)] == 1.0f;
+    }
+  }
+  EXPECT_GT(done, 0u);
+  EXPECT_GT(frozen, 0u);
 }
 
 }  // namespace
