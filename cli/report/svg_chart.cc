@@ -119,7 +119,10 @@ void legend(const Chart& chart, double top, double width, std::string* svg) {
 
 Ticks nice_ticks(double lo, double hi, int target) {
   Ticks t;
-  if (!(hi > lo) || target < 2) {
+  // A range far below the values' own precision (0 and a subnormal, or two floats one ulp
+  // apart) has no nice steps: its step would underflow and the loop below never end.
+  const double scale = std::max({1.0, std::abs(lo), std::abs(hi)});
+  if (!(hi > lo) || target < 2 || !std::isfinite(hi - lo) || hi - lo < 1e-12 * scale) {
     t.values = {lo};
     return t;
   }
@@ -137,6 +140,11 @@ Ticks nice_ticks(double lo, double hi, int target) {
   }
   t.step = best;
   const double first = std::floor(lo / best + 1e-9), last = std::ceil(hi / best - 1e-9);
+  if (!std::isfinite(first) || !std::isfinite(last) || last - first > 100) {
+    t.values = {lo, hi};
+    t.step = hi - lo;
+    return t;
+  }
   for (double k = first; k <= last + 0.5; k += 1) t.values.push_back(k * best);
   return t;
 }

@@ -247,6 +247,11 @@ TEST(ReportCharts, TicksAreRoundNumbersCoveringTheRange) {
   EXPECT_EQ(report::tick_label(-2, 1), "-2");
   EXPECT_EQ(report::tick_label(0, 10000), "0");
   EXPECT_EQ(report::tick_label(-1e-17, 0.1), "0.0");
+  // Two values one ulp apart (a metric averaged in two orders) or 0 and a subnormal: a few
+  // ticks, not an endless loop (`cimarl report` ran out of memory on such a column).
+  EXPECT_LE(report::nice_ticks(0.25, std::nextafter(0.25, 1.0), 5).values.size(), 2u);
+  EXPECT_LE(report::nice_ticks(0.0, 5e-324, 5).values.size(), 2u);
+  EXPECT_LE(report::nice_ticks(1e17, 1e17 + 64, 5).values.size(), 2u);
 }
 
 TEST(ReportCharts, RepeatedRowsKeepTheirLaterValues) {
