@@ -76,11 +76,15 @@ untrained=$("$bin" eval "$run_dir" --untrained --episodes "$eval_episodes" \
 # Kept with the run: the report page shows eval.json.
 printf '%s\n' "$trained" >"$run_dir/eval.json"
 printf '%s\n' "$untrained" >"$run_dir/eval_untrained.json"
-heading=
+# The table's columns: name and eval JSON.
+names=(untrained trained)
+results=("$untrained" "$trained")
 if [[ $task == turtlebot3 ]]; then
   heading=$("$bin" eval "$run_dir" --controller heading --episodes "$eval_episodes" \
     --seed "$eval_seed" --json | tail -n 1)
   printf '%s\n' "$heading" >"$run_dir/eval_heading_controller.json"
+  names+=(heading)
+  results+=("$heading")
 fi
 
 # "<metric>_mean": <number> pairs of the eval JSON (one object on one line).
@@ -89,21 +93,15 @@ value_of() {  # json key
 }
 echo
 echo "Evaluation of $run_dir over $eval_episodes test episodes (seed $eval_seed, exploration off):"
-if [[ -n $heading ]]; then
-  printf '  %-16s %12s %12s %12s\n' metric untrained trained heading
-else
-  printf '  %-16s %12s %12s\n' metric untrained trained
-fi
+printf '  %-16s' metric
+printf ' %12s' "${names[@]}"
+echo
 for key in $(grep -o '"[a-z_]*_mean"' <<<"$trained" | tr -d '"'); do
-  if [[ -n $heading ]]; then
-    printf '  %-16s %12.3f %12.3f %12.3f\n' "${key%_mean}" "$(value_of "$untrained" "$key")" \
-      "$(value_of "$trained" "$key")" "$(value_of "$heading" "$key")"
-  else
-    printf '  %-16s %12.3f %12.3f\n' "${key%_mean}" "$(value_of "$untrained" "$key")" \
-      "$(value_of "$trained" "$key")"
-  fi
+  printf '  %-16s' "${key%_mean}"
+  for result in "${results[@]}"; do printf ' %12.3f' "$(value_of "$result" "$key")"; done
+  echo
 done
-if [[ -n $heading ]]; then
+if [[ $task == turtlebot3 ]]; then
   echo "  (heading: a hand-written controller that steers at its goal and sees no obstacle)"
 fi
 "$bin" report "$run_dir" --out "$run_dir/report.html" >/dev/null
