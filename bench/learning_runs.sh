@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Long learning runs recorded in docs/results.md: each algorithm on a scenario, seeds 1-3,
+# Long learning runs recorded in docs/history/first_task_definition.md: each algorithm on a scenario, seeds 1-3,
 # two runs at a time (one update thread each), then the evaluation protocol (1000 greedy
 # episodes) on every run.
 #   bash bench/learning_runs.sh [SCENARIO] [EPISODES] [ALGORITHMS]

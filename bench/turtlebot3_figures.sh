@@ -5,7 +5,7 @@
 # mean over its seeds as a line and one standard deviation as a band. Drawn with gnuplot as
 # PNG and SVG.
 #   bash bench/turtlebot3_figures.sh RUNS_DIR OUT_DIR [ALGORITHMS]
-#   e.g. bash bench/turtlebot3_figures.sh runs/turtlebot3_6000 docs/figures "cimaddpg maddpg"
+#   e.g. bash bench/turtlebot3_figures.sh runs/turtlebot3_6000 docs/results/turtlebot3/figures "cimaddpg maddpg"
 # RUNS_DIR holds <algo>_s<seed>/metrics.csv; writes OUT_DIR/turtlebot3_{return,success}.{dat,gp,png,svg}.
 set -euo pipefail
 [[ ${1:-} == -h || ${1:-} == --help || $# -lt 2 ]] && { sed -n 2,9p "$0" | sed 's/^# \{0,1\}//'; exit 0; }

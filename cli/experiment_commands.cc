@@ -64,8 +64,9 @@ void register_experiment_commands(CLI::App& app, CommandContext& ctx) {
   cmd->add_option("--out", args->out, "Run directory (default: the plan's out)");
   cmd->add_option("--jobs", args->jobs, "Runs at a time (default: the plan's jobs, 2)")
       ->check(in_range(1, 64));
-  cmd->add_option("--results", args->results,
-                  "Markdown results file (default: the plan's results, docs/RESULTS.md)");
+  cmd->add_option(
+      "--results", args->results,
+      "Markdown results file (default: the plan's results, else docs/results/<name>/RESULTS.md)");
   cmd->add_flag("--dry-run", args->dry_run,
                 "Print every run, its state and its commands; start nothing, write nothing");
   cmd->add_flag("--results-only", args->results_only,

@@ -25,6 +25,11 @@ add_test(NAME lint.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/lint.s
 add_test(NAME lint.layers
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/layers_test.sh ${PROJECT_SOURCE_DIR})
 
+# Every relative Markdown link resolves (deploy/check-links.sh), and the check finds one that
+# does not.
+add_test(NAME lint.links
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/links_test.sh ${PROJECT_SOURCE_DIR})
+
 # deploy/make-security.sh refuses planted links and folders others own or can write.
 add_test(NAME deploy.make_security
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/make_security_test.sh ${PROJECT_SOURCE_DIR})

@@ -66,7 +66,10 @@ void check_plan(const Plan& plan, const std::string& path) {
   if (plan.eval_seed() < 0) {
     fail(path, "", "eval_seed", std::to_string(plan.eval_seed()), "must be >= 0");
   }
-  if (plan.results().empty()) fail(path, "", "results", "\"\"", "must name a file");
+  if (plan.has_results() && plan.results().empty()) {
+    fail(path, "", "results", "\"\"",
+         "must name a file (leave it out for docs/results/<name>/RESULTS.md)");
+  }
   if (plan.task_size() == 0) fail(path, "", "task", "", "is empty: give at least one task");
   if (plan.entry_size() == 0) fail(path, "", "entry", "", "is empty: give at least one entry");
 
@@ -177,6 +180,11 @@ void check_plan(const Plan& plan, const std::string& path) {
       fail(path, "", "include", quoted(inc), "no such file");
     }
   }
+  for (const auto& page : plan.link()) {
+    if (!std::filesystem::is_regular_file(page)) {
+      fail(path, "", "link", quoted(page), "no such file");
+    }
+  }
 }
 
 void check_config(const LoadedPlan& lp, const RunSpec& run) {
@@ -250,7 +258,9 @@ LoadedPlan load_plan(const std::string& path, const PlanOverrides& overrides, bo
   lp.out = !overrides.out.empty() ? overrides.out
            : plan.has_out()       ? plan.out()
                                   : "runs/experiment_" + plan.name();
-  lp.results = !overrides.results.empty() ? overrides.results : plan.results();
+  lp.results = !overrides.results.empty() ? overrides.results
+               : plan.has_results()       ? plan.results()
+                                          : "docs/results/" + plan.name() + "/RESULTS.md";
   lp.jobs = plan.jobs();
   for (int ti = 0; ti < plan.task_size(); ++ti) {
     const Task& t = plan.task(ti);

@@ -580,6 +580,18 @@ std::string trained_by_text(const LoadedPlan& lp) {
   return out;
 }
 
+// The text of a Markdown page's first heading ("# Title" -> "Title"), or `fallback`.
+std::string first_heading(const std::string& text, const std::string& fallback) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] != '#') continue;
+    const size_t start = line.find_first_not_of("# ");
+    if (start != std::string::npos) return trimmed(line.substr(start));
+  }
+  return fallback;
+}
+
 }  // namespace
 
 std::string percent_text(double difference, double ref) {
@@ -681,6 +693,15 @@ ResultsReport write_results(const LoadedPlan& lp) {
 
   for (const auto& inc : plan.include()) {
     md << "<!-- included from " << inc << " -->\n" << trimmed(read_file(inc)) << "\n\n";
+  }
+  if (plan.link_size() > 0) {
+    md << "## Notes\n\n";
+    for (const auto& page : plan.link()) {
+      const std::string target =
+          std::filesystem::path(page).lexically_relative(results_dir).string();
+      md << "- [" << first_heading(read_file(page), page) << "](" << target << ")\n";
+    }
+    md << "\n";
   }
 
   md << "## Per-seed results\n\n";

@@ -287,5 +287,29 @@ TEST_F(ExperimentResults, TwoPlansInOneResultsFolderKeepTheirOwnFigures) {
             figure_stem("plan_b", "sparse_spread", "return"));
 }
 
+// A plan's `link` pages are listed under "Notes" by their first heading, linked relative to
+// the results page, and not pasted into it (the page of `include` is).
+TEST_F(ExperimentResults, LinkedNotesAreListedByTheirHeadingRelativeToThePage) {
+  const std::string runs = dir_ + "/runs/turtlebot3_nav/";
+  for (const char* entry : {"CIMADDPG", "MADDPG"}) {
+    for (int s = 1; s <= 3; ++s) {
+      fake_run(runs + entry + "_s" + std::to_string(s), 0.5, 0.1, 0.4, 1000 * s, "v");
+    }
+  }
+  make_dirs(dir_ + "/docs/results/tb3");
+  write_file_atomic(dir_ + "/docs/results/tb3/why.md",
+                    "\n## How the settings were chosen\n\nBODY OF THE NOTE\n");
+  write_file_atomic(dir_ + "/docs/spec.md", "no heading here\n");
+  write_file_atomic(dir_ + "/tb3.pbtxt",
+                    tb3_plan(dir_, "tb3", dir_ + "/docs/results/tb3/RESULTS.md") + "link: \"" +
+                        dir_ + "/docs/results/tb3/why.md\"\nlink: \"" + dir_ + "/docs/spec.md\"\n");
+  write_results(load_plan(dir_ + "/tb3.pbtxt", {}));
+  const std::string md = read_file(dir_ + "/docs/results/tb3/RESULTS.md");
+  EXPECT_NE(md.find("## Notes\n\n- [How the settings were chosen](why.md)\n"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("- [" + dir_ + "/docs/spec.md](../../spec.md)\n"), std::string::npos) << md;
+  EXPECT_EQ(md.find("BODY OF THE NOTE"), std::string::npos) << md;
+}
+
 }  // namespace
 }  // namespace cimarl::experiment

@@ -1,14 +1,17 @@
 // Statistics of the results file (Student-t, Welch) against known values, and the plan
 // parser on the shipped plans.
-#include <cmath>
+#include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <string>
 
 #include <gtest/gtest.h>
 
 #include "cli/experiment/plan.h"
 #include "cli/experiment/results.h"
 #include "cli/experiment/stats.h"
+#include "common/files.h"
 
 namespace cimarl::experiment {
 namespace {
@@ -65,6 +68,23 @@ TEST(ExperimentStats, PaperPercentages) {
   EXPECT_EQ(percent_text(1.0, 0.0), "n/a");
 }
 
+TEST(ExperimentPlan, ResultsDefaultToTheirOwnFolderUnderDocsResults) {
+  std::string text = read_file(std::string(CIMARL_SOURCE_DIR) + "/configs/plans/smoke.pbtxt");
+  const size_t at = text.find("\nresults:");
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at + 1, text.find('\n', at + 1) - at);
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("cimarl_plan_" + std::to_string(::getpid()) + ".pbtxt"))
+                               .string();
+  write_file_atomic(path, text);
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(CIMARL_SOURCE_DIR);
+  const LoadedPlan lp = load_plan(path, {}, false);
+  std::filesystem::current_path(cwd);
+  std::filesystem::remove(path);
+  EXPECT_EQ(lp.results, "docs/results/smoke/RESULTS.md");
+}
+
 TEST(ExperimentPlan, ShippedPaperPlanParses) {
   // Plan paths (configs, includes) are relative to the repository root, as the README runs it.
   const auto cwd = std::filesystem::current_path();
@@ -73,7 +93,7 @@ TEST(ExperimentPlan, ShippedPaperPlanParses) {
   std::filesystem::current_path(cwd);
   ASSERT_EQ(lp.plan.task_size(), 2);
   EXPECT_EQ(lp.out, "runs/experiment_paper");
-  EXPECT_EQ(lp.results, "docs/RESULTS.md");
+  EXPECT_EQ(lp.results, "docs/results/paper/RESULTS.md");
   EXPECT_EQ(lp.jobs, 2);
   int main_entries = 0, ablations = 0;
   for (const auto& e : lp.plan.entry()) {

@@ -305,6 +305,8 @@ TEST_F(ExperimentCli, BadPlansAreRefusedNamingFileFieldAndValue) {
        "field entry.reference = 2 entries: exactly one entry must have reference: true"},
       {good + "include: \"" + dir_ + "/calibration.md\"",
        "field include = \"" + dir_ + "/calibration.md\": no such file"},
+      {good + "link: \"" + dir_ + "/notes.md\"",
+       "field link = \"" + dir_ + "/notes.md\": no such file"},
   };
   for (const auto& c : cases) {
     const std::string plan = write("bad.pbtxt", c.text);
