@@ -27,11 +27,11 @@ std::pair<std::string, std::string> agent_key(const std::string& tag) {
 std::string group_of(const std::string& tag) { return tag.substr(0, tag.find('/')); }
 
 int group_rank(const std::string& group) {
-  static const char* const order[] = {"train", "eval", "explore", "system"};
-  for (int i = 0; i < 4; ++i) {
+  static const char* const order[] = {"train", "eval", "eval2", "explore", "system"};
+  for (int i = 0; i < 5; ++i) {
     if (group == order[i]) return i;
   }
-  return 4;
+  return 5;
 }
 
 bool same_line(const Line& a, const std::vector<double>& x, const std::vector<double>& y) {
@@ -65,18 +65,31 @@ class TagLines {
   std::vector<std::pair<std::string, std::vector<Line>>> tags_;
 };
 
+// The column of `tag`'s evaluation schedule ("eval/coverage" -> "eval/episode",
+// "eval2/success_rate" -> "eval2/episode"), or -1 for a column that is no evaluation's.
+int evaluation_episode_column(const MetricsTable& t, const std::string& tag) {
+  const std::string group = group_of(tag);
+  if (group == tag || group.rfind("eval", 0) != 0 ||
+      group.find_first_not_of("0123456789", 4) != std::string::npos) {
+    return -1;
+  }
+  return t.column_of(group + "/episode");
+}
+
 void add_csv_lines(const MetricsTable& t, TagLines* out) {
   const int steps = t.column_of("env_steps");
-  const int eval_episode = t.column_of("eval/episode");
   if (steps < 0) return;
   for (size_t c = 0; c < t.columns.size(); ++c) {
     const std::string tag = csv_column_tag(t.columns[c]);
-    if (tag.empty() || static_cast<int>(c) == eval_episode) continue;
-    const bool is_eval = tag.rfind("eval/", 0) == 0 && eval_episode >= 0;
+    if (tag.empty()) continue;
+    // An evaluation's columns repeat its last result on every row: one point per evaluation,
+    // at the row where it first appears.
+    const int eval_episode = evaluation_episode_column(t, tag);
+    if (static_cast<int>(c) == eval_episode) continue;
     std::vector<double> x, y;
     double last_eval = 0;
     for (const auto& row : t.rows) {
-      if (is_eval) {
+      if (eval_episode >= 0) {
         const double e = row[static_cast<size_t>(eval_episode)];
         if (e == 0 || e == last_eval) continue;
         last_eval = e;

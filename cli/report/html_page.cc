@@ -103,18 +103,27 @@ std::string final_numbers(const RunData& run) {
   return s + "</table>\n";
 }
 
+// One table per evaluation schedule of metrics.csv (eval/*, eval2/*): its last result.
 std::string periodic_eval(const MetricsTable& t) {
-  const int at = t.column_of("eval/episode");
-  if (at < 0 || t.rows.empty()) return "";
-  if (t.rows.back()[at] == 0) return note("No periodic evaluation yet (eval/episode is 0).");
-  std::string s = "<h3>Last periodic evaluation (metrics.csv, training episode " +
-                  esc(t.last_row_text[at]) + ")</h3>\n<table>\n" + header({"metric", "mean"});
-  for (size_t c = 0; c < t.columns.size(); ++c) {
-    if (t.columns[c].rfind("eval/", 0) == 0 && static_cast<int>(c) != at) {
-      s += row({t.columns[c].substr(5), t.last_row_text[c]});
+  if (t.rows.empty()) return "";
+  std::string s;
+  for (const std::string& prefix : {std::string("eval/"), std::string("eval2/")}) {
+    const int at = t.column_of(prefix + "episode");
+    if (at < 0) continue;
+    if (t.rows.back()[at] == 0) {
+      s += note("No periodic evaluation yet (" + prefix + "episode is 0).");
+      continue;
     }
+    s += "<h3>Last periodic evaluation " + esc(prefix) + "* (metrics.csv, training episode " +
+         esc(t.last_row_text[at]) + ")</h3>\n<table>\n" + header({"metric", "mean"});
+    for (size_t c = 0; c < t.columns.size(); ++c) {
+      if (t.columns[c].rfind(prefix, 0) == 0 && static_cast<int>(c) != at) {
+        s += row({t.columns[c].substr(prefix.size()), t.last_row_text[c]});
+      }
+    }
+    s += "</table>\n";
   }
-  return s + "</table>\n";
+  return s;
 }
 
 std::string eval_file(const EvalFile& e) {

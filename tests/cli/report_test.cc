@@ -72,7 +72,7 @@ TEST_F(Report, PageOfATrainedRunHoldsItsNumbersAndIsSelfContained) {
     EXPECT_NE(html.find("<td>" + header[c] + "</td>" + numeric_cell(last[c])), std::string::npos)
         << header[c] << " = " << last[c];
   }
-  EXPECT_NE(html.find("Last periodic evaluation (metrics.csv, training episode 200)"),
+  EXPECT_NE(html.find("Last periodic evaluation eval/* (metrics.csv, training episode 200)"),
             std::string::npos);
 
   // The report's evaluation: the numbers `cimarl eval` prints for the same episodes.
@@ -294,6 +294,31 @@ TEST(ReportCharts, CsvColumnsGroupByTagAndAgentsShareACharts) {
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   EXPECT_NE(svg.find("<polyline"), std::string::npos);
   EXPECT_NE(svg.find(">metrics.csv agent1</text>"), std::string::npos);
+}
+
+// The second evaluation schedule (eval2/*, every 500 episodes) is charted like eval/*: one
+// point per evaluation at the row where it first appears, not a step on every row.
+TEST(ReportCharts, EachEvaluationScheduleGivesOnePointPerEvaluation) {
+  report::RunData run;
+  report::MetricsTable t;
+  t.columns = {"episode",       "env_steps",         "return", "eval/episode", "eval/success_rate",
+               "eval2/episode", "eval2/success_rate"};
+  t.rows = {{100, 1000, 0, 0, 0, 0, 0},
+            {200, 2000, 1, 0, 0, 200, 0.4},
+            {300, 3000, 2, 0, 0, 200, 0.4},
+            {400, 4000, 3, 400, 0.5, 400, 0.6},
+            {500, 5000, 4, 400, 0.5, 400, 0.6}};
+  t.last_row_text = {"500", "5000", "4", "400", "0.5", "400", "0.6"};
+  run.metrics = t;
+  const std::vector<report::ChartGroup> groups = report::learning_curves(run);
+  std::vector<std::string> names;
+  for (const auto& g : groups) names.push_back(g.name);
+  ASSERT_EQ(names, (std::vector<std::string>{"train", "eval", "eval2"}));
+  ASSERT_EQ(groups[2].charts.size(), 1u);  // eval2/episode itself is no chart
+  EXPECT_EQ(groups[2].charts[0].title, "eval2/success_rate");
+  EXPECT_EQ(groups[2].charts[0].lines[0].x, (std::vector<double>{2000, 4000}));
+  EXPECT_EQ(groups[2].charts[0].lines[0].y, (std::vector<double>{0.4, 0.6}));
+  EXPECT_EQ(groups[1].charts[0].lines[0].x, (std::vector<double>{4000}));
 }
 
 TEST(ReportCharts, RatesAreNotDerivedAcrossANewLaunch) {
