@@ -1,6 +1,7 @@
 #include "actor/rollout.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -40,6 +41,23 @@ void RolloutWorker::set_policy(const nn::Params& block, uint64_t version) {
   policy_.set_version(version);
 }
 
+void RolloutWorker::check_actions() const {
+  bool bad = false;
+  for (const float x : actions_) bad |= !std::isfinite(x);
+  if (!bad) return;
+  const int m = env_->num_envs(), a = layout_.act_dim;
+  const auto first =
+      std::find_if(actions_.begin(), actions_.end(), [](float x) { return !std::isfinite(x); });
+  const size_t at = static_cast<size_t>(first - actions_.begin()) / a;  // agent-major: j * m + e
+  const size_t agent = at / m, env = at % m;
+  throw NonFiniteActions(
+      (controller_ ? std::string("the controller of agent ") : std::string("the actor of agent ")) +
+      std::to_string(agent) + " gave a non-finite action (" + std::to_string(*first) + ") in env " +
+      std::to_string(env) + " with policy version " + std::to_string(policy_.version()) +
+      ": its weights overflow the forward pass (blown up by the learner's steps: a learning "
+      "rate far too large?); acting on stops here, nothing could learn from it");
+}
+
 bool RolloutWorker::at_episode_boundary() const {
   const int32_t* steps = env_->episode_step();
   for (int e = 0; e < env_->num_envs(); ++e) {
@@ -58,6 +76,7 @@ void RolloutWorker::step(float* rows, bool exploring) {
   } else {
     policy_.act(obs, m, exploring, temperature_, rng_, actions_.data(), pool_.get());
   }
+  check_actions();
   // An agent whose own episode was over before this step is frozen in it.
   const uint8_t* was_done = env_->agent_done();
   for (int e = 0; e < m; ++e) {

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -34,6 +35,15 @@ struct RolloutResumeState {
   std::vector<int64_t> env_episodes;  // per env; empty: all 0 (checkpoints before these)
 };
 
+// Thrown by RolloutWorker::step when an actor gives a non-finite action (NaN or +-inf): its
+// weights are finite but so large that the forward pass overflows (the learner blew them up),
+// and a world stepped with such an action holds nothing but NaN from then on. Nothing would
+// learn again, so the run stops, naming the agent, the env and the weights' version.
+class NonFiniteActions : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class RolloutWorker {
  public:
   // Takes ownership of `env`; the policy's shapes must match the env's. `threads`: threads
@@ -53,7 +63,8 @@ class RolloutWorker {
   void set_controller(sim::ControllerFn controller) { controller_ = std::move(controller); }
 
   // Steps every env once; writes num_envs() rows into `rows` (row_width() floats each).
-  // exploring: Gumbel-softmax samples; otherwise softmax(logits) (evaluation).
+  // exploring: Gumbel-softmax samples; otherwise softmax(logits) (evaluation). Throws
+  // NonFiniteActions, before the envs are stepped, when an action is not finite.
   void step(float* rows, bool exploring = true);
 
   // Episodes that ended in the last step, in env order.
@@ -74,6 +85,8 @@ class RolloutWorker {
   void resume(const RolloutResumeState& state);
 
  private:
+  void check_actions() const;  // throws NonFiniteActions
+
   std::unique_ptr<sim::VectorEnv> env_;
   TransitionLayout layout_;
   PolicySet policy_;

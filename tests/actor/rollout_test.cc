@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "actor/rollout.h"
@@ -50,6 +51,43 @@ TEST(RolloutWorkerThreads, MoreThreadsThanEnvsAndBadCounts) {
   EXPECT_EQ(rollout_rows(ActionMode::kGumbelSoftmax, 2, 1, 5),
             rollout_rows(ActionMode::kGumbelSoftmax, 2, 4, 5));
   EXPECT_THROW(rollout_rows(ActionMode::kGumbelSoftmax, 2, 0, 1), std::invalid_argument);
+}
+
+// Actors whose weights are finite but so large that their forward pass overflows give NaN
+// actions: step() refuses them, naming the agent, the env and the version, before any env is
+// stepped; the same worker with sane weights acts on.
+TEST(RolloutWorkerNonFinite, AnOverflowingActorIsRefusedBeforeTheEnvsStep) {
+  sim::EnvOptions eo;
+  eo.scenario = "sparse_spread";
+  eo.num_envs = 4;
+  eo.seed = 5;
+  auto env = sim::make_env(eo);
+  const sim::EnvSpec spec = env->spec();
+  const PolicyShape ps{spec.n_agents, spec.obs_dim, spec.act_dim, 64, 2};
+  RolloutWorker worker(std::move(env), ps, 1.0f, Rng::derive(5, 7), 1);
+  Rng init(11);
+  worker.policy().init(init);
+  const nn::Params sane = worker.policy().block();
+  nn::Params blown = sane;
+  for (float& w : blown) w *= 1e30f;  // finite, as a learner's blown-up step leaves them
+  worker.set_policy(blown, 7);
+  std::vector<float> rows(4 * worker.layout().row_width());
+  const std::vector<float> obs_before(worker.env().observations(),
+                                      worker.env().observations() + 3 * 4 * spec.obs_dim);
+  try {
+    worker.step(rows.data());
+    FAIL() << "no NonFiniteActions";
+  } catch (const NonFiniteActions& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("the actor of agent 0 gave a non-finite action"), std::string::npos)
+        << what;
+    EXPECT_NE(what.find("in env 0 with policy version 7"), std::string::npos) << what;
+  }
+  EXPECT_EQ(obs_before, std::vector<float>(worker.env().observations(),
+                                           worker.env().observations() + 3 * 4 * spec.obs_dim));
+  worker.set_policy(sane, 8);
+  worker.step(rows.data());
+  for (const float x : rows) ASSERT_TRUE(std::isfinite(x));
 }
 
 // The per-agent flags of TurtleBot3 rows (common/transition.h): done_i from the event's row

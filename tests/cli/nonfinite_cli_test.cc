@@ -1,13 +1,11 @@
-// `cimarl train` with a learning rate that blows the actors up (train.actor_lr=1e30): the
-// skipped steps show in metrics.csv and the log, the checkpoint holds finite weights; a
-// checkpoint holding NaN weights is refused by `eval` and by `train --resume`, naming the
-// network.
+// `cimarl train` with a learning rate that blows the actors up (train.actor_lr=1e30): the run
+// stops at the first non-finite action, naming the agent and the weights' version, instead of
+// stepping worlds of NaN for the rest of its episodes; a checkpoint holding NaN weights is
+// refused by `eval` and by `train --resume`, naming the network. (That the learner counts and
+// skips its non-finite steps is tests/learner/nonfinite_test.cc's.)
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -30,39 +28,21 @@ std::string config() {
   return std::string(CIMARL_SOURCE_DIR) + "/configs/maddpg_simple_spread.pbtxt";
 }
 
-// The last value of a metrics.csv column.
-double last_value(const std::string& csv_path, const std::string& column) {
-  std::ifstream in(csv_path);
-  std::string header, line, last;
-  std::getline(in, header);
-  while (std::getline(in, line)) {
-    if (!line.empty()) last = line;
-  }
-  std::vector<std::string> names, values;
-  std::stringstream h(header), v(last);
-  for (std::string cell; std::getline(h, cell, ',');) names.push_back(cell);
-  for (std::string cell; std::getline(v, cell, ',');) values.push_back(cell);
-  for (size_t k = 0; k < names.size() && k < values.size(); ++k) {
-    if (names[k] == column) return std::stod(values[k]);
-  }
-  ADD_FAILURE() << "no column " << column << " in " << header;
-  return -1;
-}
-
-TEST_F(NonFiniteCli, AHugeActorRateIsCountedAndLeavesFiniteWeights) {
+TEST_F(NonFiniteCli, AHugeActorRateStopsTheRunAtTheFirstNonFiniteActionNamingIt) {
   const std::string run = dir_ + "/run";
   const auto r = run_cimarl("train " + config() + " --episodes 20 --seed 1 --out " + run +
                             " --set train.actor_lr=1e30" + kQuick);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("network agent0/actor:"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("step skipped, last good weights kept"), std::string::npos) << r.output;
-  EXPECT_GT(last_value(run + "/metrics.csv", "nonfinite/gradients") +
-                last_value(run + "/metrics.csv", "nonfinite/weights"),
-            0);
-  EXPECT_GT(last_value(run + "/metrics.csv", "agent0/actor/nonfinite_steps"), 0);
-  // What it saved loads (no NaN), and evaluates.
-  const auto e = run_cimarl("eval " + run + " --episodes 5");
-  EXPECT_EQ(e.exit_code, 0) << e.output;
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("the actor of agent "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("gave a non-finite action"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("with policy version "), std::string::npos) << r.output;
+  // The untrained actors (version 0) act finely: it is an update that blew them up.
+  EXPECT_EQ(r.output.find("with policy version 0:"), std::string::npos) << r.output;
+  // The same run at the config's rate goes to its end: the stop is the rate's doing.
+  const auto sane =
+      run_cimarl("train " + config() + " --episodes 20 --seed 1 --out " + run + "_sane" + kQuick);
+  EXPECT_EQ(sane.exit_code, 0) << sane.output;
+  EXPECT_EQ(sane.output.find("non-finite"), std::string::npos) << sane.output;
 }
 
 TEST_F(NonFiniteCli, ACheckpointWithNaNWeightsIsRefusedByEvalAndResume) {

@@ -1,10 +1,9 @@
-// `cimarl launch` with train.actor_lr=1e30: the learner's skipped steps show in status.jsonl
-// ("nonfinite") and are named in its log, and its checkpoint holds finite weights (the
-// launched learner counts as `cimarl train` does; tests/cli/nonfinite_cli_test.cc checks the
-// metrics.csv columns). The run then stalls: the huge but finite actors act with NaN, replay
-// drops those transitions as non_finite and the learner waits; status.jsonl shows that too.
-#include <signal.h>
-
+// `cimarl launch` with train.actor_lr=1e30: the learner's first updates blow the actors up
+// (huge but finite weights), so the worker's next action is NaN. The worker stops there,
+// naming the agent and the weights' version; launch restarts it, the new worker gets the same
+// weights and stops too, and launch gives up (exit 3) quoting that line: the run ends loudly
+// instead of stalling with replay dropping NaN transitions. The learner's checkpoint, written
+// at the ordered stop, holds finite weights (its skipped steps: tests/learner/nonfinite_test.cc).
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -27,12 +26,13 @@ using system_testing::launch_argv;
 using system_testing::LaunchProcess;
 using system_testing::temp_dir;
 using system_testing::test_domain;
-using system_testing::wait_until;
 
-TEST(SystemLaunchNonFinite, SkippedStepsAreCountedInStatusJsonl) {
+TEST(SystemLaunchNonFinite, BlownUpActorsStopTheRunNamingTheAgent) {
   const std::string run = temp_dir("launch_nonfinite");
-  std::vector<std::string> args =
-      launch_argv(run, test_domain(22), 1, {"--episodes", "10000000", "--eval-episodes", "1"});
+  std::vector<std::string> args = launch_argv(
+      run, test_domain(22), 1,
+      {"--episodes", "10000000", "--eval-episodes", "1", "--max-restarts", "1", "--restart-window",
+       "600", "--restart-delay", "0.1", "--restart-delay-max", "0.2"});
   for (const char* s :
        {"train.actor_lr=1e30", "train.batch_size=64", "train.warmup_transitions=200",
         "dds.status_period_ms=100", "dds.checkpoint_period_s=1"}) {
@@ -40,25 +40,18 @@ TEST(SystemLaunchNonFinite, SkippedStepsAreCountedInStatusJsonl) {
     args.push_back(s);
   }
   LaunchProcess launch(args, run + "/launch.out");
-  auto nonfinite = [&](const char* kind) -> int64_t {
-    const json s = last_json_line(run + "/status.jsonl");
-    return s.is_null() ? -1 : s["nonfinite"][kind].get<int64_t>();
-  };
-  ASSERT_TRUE(
-      wait_until([&] { return nonfinite("gradients") + nonfinite("weights") > 10; }, seconds(60)))
-      << last_json_line(run + "/status.jsonl") << "\n"
-      << read_file(run + "/launch.out");
-  EXPECT_TRUE(wait_until(
-      [&] {
-        const json s = last_json_line(run + "/status.jsonl");
-        return !s.is_null() && s["dropped"]["non_finite"].get<int64_t>() > 0;
-      },
-      seconds(30)));
-  ASSERT_EQ(kill(launch.pid(), SIGTERM), 0);
-  launch.wait_exit(seconds(120));  // the final checkpoint is written at the stop
-
-  EXPECT_NE(read_file(run + "/logs/learner.log").find("network agent0/actor:"), std::string::npos);
-  // What it saved is finite, so it loads (a checkpoint with NaN would be refused).
+  const int code = launch.wait_exit(seconds(120));
+  const std::string out = read_file(run + "/launch.out");
+  ASSERT_EQ(code, 3) << out;
+  EXPECT_NE(out.find("worker0 failed 2 times"), std::string::npos) << out;
+  EXPECT_NE(out.find("the actor of agent "), std::string::npos) << out;  // its last log line
+  EXPECT_NE(out.find("gave a non-finite action"), std::string::npos) << out;
+  EXPECT_EQ(out.find("with policy version 0:"), std::string::npos) << out;
+  // Nothing NaN reached replay: the worker stopped before stepping its envs.
+  const json last = last_json_line(run + "/status.jsonl");
+  ASSERT_FALSE(last.is_null()) << out;
+  EXPECT_EQ(last["dropped"]["non_finite"].get<int64_t>(), 0) << last;
+  // What the learner saved is finite, so it loads (a checkpoint with NaN would be refused).
   std::string used;
   const proto::Checkpoint ckpt = read_latest_checkpoint(run, &used);
   for (const auto& net : ckpt.learner().networks()) {
