@@ -23,6 +23,7 @@
 #include "common/dds/participant.h"
 #include "common/files.h"
 #include "common/random_streams.h"
+#include "common/run_folder.h"
 #include "distributed/learner_service.h"
 #include "distributed/replay_service.h"
 #include "distributed/rollout_service.h"
@@ -187,6 +188,13 @@ void run_role(const RoleArgs& a, Role role, CommandContext& ctx) {
   po.security_dir = a.secure;
   po.security_role =
       role == Role::kWorker ? "worker" : (role == Role::kReplay ? "replay" : "learner");
+  // One writer per role and folder, claimed before anything is read or written there.
+  std::unique_ptr<RoleLock> folder_lock;
+  if (!a.out.empty()) {
+    folder_lock = std::make_unique<RoleLock>(
+        a.out, role == Role::kWorker ? "worker" + std::to_string(a.worker_id)
+                                     : (role == Role::kReplay ? "replay" : "learner"));
+  }
   dds::Participant participant(po);
   spdlog::info("{} of run {} on domain {} ({}): {}",
                role == Role::kWorker ? "worker " + std::to_string(a.worker_id)

@@ -21,13 +21,19 @@ namespace fs = std::filesystem;
 
 constexpr const char* kLockName = "run.lock";
 
-// Takes the lock of `dir` without waiting; returns its descriptor. The holder writes its
-// process id into the file, so a refusal can name it.
-int lock_folder(const std::string& dir) {
-  const std::string path = run_lock_path(dir);
+// "replay.lock", "learner.lock", "worker<k>.lock": RoleLock's files.
+bool is_role_lock(const std::string& name) {
+  const std::string ext = ".lock";
+  return name.size() > ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0 &&
+         (name.rfind("replay", 0) == 0 || name.rfind("learner", 0) == 0 ||
+          name.rfind("worker", 0) == 0);
+}
+
+// Takes the lock file `path` of `dir` without waiting; returns its descriptor. The holder
+// writes its process id into the file, so a refusal can name it (as "in use by `whom`").
+int lock_file(const std::string& path, const std::string& dir, const std::string& whom) {
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (fd < 0)
-    throw std::runtime_error(path + ": cannot open the run lock: " + std::strerror(errno));
+  if (fd < 0) throw std::runtime_error(path + ": cannot open the lock: " + std::strerror(errno));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     char holder[32] = {0};
@@ -36,7 +42,7 @@ int lock_folder(const std::string& dir) {
     if (err == EWOULDBLOCK) {
       std::string pid = n > 0 ? std::string(holder, static_cast<size_t>(n)) : "";
       pid = pid.substr(0, pid.find_first_not_of("0123456789"));  // the format's own digits
-      throw std::runtime_error(dir + ": in use by another run (process " +
+      throw std::runtime_error(dir + ": in use by " + whom + " (process " +
                                (pid.empty() ? "?" : pid) + " holds " + path + ")");
     }
     throw std::runtime_error(path + ": cannot lock: " + std::strerror(err));
@@ -45,9 +51,13 @@ int lock_folder(const std::string& dir) {
   if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) < 0) {
     const std::string why = std::strerror(errno);
     ::close(fd);
-    throw std::runtime_error(path + ": cannot write the run lock: " + why);
+    throw std::runtime_error(path + ": cannot write the lock: " + why);
   }
   return fd;
+}
+
+int lock_folder(const std::string& dir) {
+  return lock_file(run_lock_path(dir), dir, "another run");
 }
 
 // Up to three names of what `dir` holds besides the lock (in name order), and whether it
@@ -56,7 +66,7 @@ bool holds_files(const std::string& dir, std::string* some) {
   std::vector<std::string> names;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
-    if (name != kLockName) names.push_back(name);
+    if (name != kLockName && !is_role_lock(name)) names.push_back(name);
   }
   std::sort(names.begin(), names.end());
   for (size_t i = 0; i < names.size() && i < 3; ++i) *some += (i ? ", " : "") + names[i];
@@ -114,6 +124,20 @@ RunFolderClaim::RunFolderClaim(const std::string& dir_in, RunFolderUse use) {
 }
 
 RunFolderClaim::~RunFolderClaim() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+RoleLock::RoleLock(const std::string& dir_in, const std::string& role) {
+  std::string dir = dir_in;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  if (fs::exists(fs::symlink_status(dir)) && !fs::is_directory(fs::status(dir))) {
+    throw std::runtime_error(dir + ": exists and is not a directory");
+  }
+  make_dirs(dir);
+  fd_ = lock_file(dir + "/" + role + ".lock", dir, "another " + role);
+}
+
+RoleLock::~RoleLock() {
   if (fd_ >= 0) ::close(fd_);
 }
 

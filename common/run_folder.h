@@ -31,6 +31,22 @@ class RunFolderClaim {
   std::string moved_to_;
 };
 
+// One role of the distributed system writing a run folder (`cimarl replay|learner|worker
+// --out DIR`): an exclusive flock on <dir>/<role>.lock for the process's life, so that two
+// replays, two learners or two workers of one id never write the same files. Launch holds
+// the folder's run.lock and its children their role locks; a killed role's lock goes with
+// its process. Throws std::runtime_error naming the folder and the holder's process id.
+class RoleLock {
+ public:
+  RoleLock(const std::string& dir, const std::string& role);  // role: "replay", "worker3", ...
+  ~RoleLock();
+  RoleLock(const RoleLock&) = delete;
+  RoleLock& operator=(const RoleLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // The lock file of a run folder.
 std::string run_lock_path(const std::string& dir);
 

@@ -18,3 +18,5 @@ cimarl_test(cli_nonfinite_test SOURCES nonfinite_cli_test.cc LIBS cimarl_learner
 add_dependencies(cli_nonfinite_test cimarl)
 cimarl_test(cli_flags_test SOURCES flag_checks_test.cc LIBS cimarl_common)
 add_dependencies(cli_flags_test cimarl)
+cimarl_test(cli_role_folder_test SOURCES role_folder_cli_test.cc LIBS cimarl_common)
+add_dependencies(cli_role_folder_test cimarl)

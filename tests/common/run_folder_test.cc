@@ -54,6 +54,34 @@ TEST_F(RunFolder, ANewRunCreatesTheFolderAndLocksIt) {
   EXPECT_TRUE(fs::is_directory(run_));  // --overwrite never moves a live run
 }
 
+// A role writing a run folder (`cimarl replay --out DIR`) holds <dir>/<role>.lock: a second
+// one of the same role is refused naming the holder, other roles and launch's run claim share
+// the folder, the lock goes with its holder, and a role's lock makes no folder "hold files".
+TEST_F(RunFolder, OneWriterPerRoleAndFolder) {
+  {
+    const RoleLock replay(run_, "replay");
+    EXPECT_EQ(read_file(run_ + "/replay.lock"), std::to_string(::getpid()) + "\n");
+    const std::string msg = error_of([&] { RoleLock again(run_, "replay"); });
+    EXPECT_NE(msg.find(run_ + ": in use by another replay (process " + std::to_string(::getpid()) +
+                       " holds " + run_ + "/replay.lock)"),
+              std::string::npos)
+        << msg;
+    const RoleLock learner(run_, "learner");
+    const RoleLock worker0(run_, "worker0");
+    const RoleLock worker1(run_, "worker1");
+    EXPECT_NE(
+        error_of([&] { RoleLock again(run_, "worker1"); }).find(": in use by another worker1"),
+        std::string::npos);
+    // Launch's claim of a new run: the role locks are not another run's files.
+    const RunFolderClaim claim(run_, RunFolderUse::kNew);
+  }
+  const RoleLock after(run_, "replay");  // released with the first holder
+  write_file_atomic(base_ + "/file", "x");
+  EXPECT_NE(
+      error_of([&] { RoleLock in_file(base_ + "/file", "learner"); }).find("is not a directory"),
+      std::string::npos);
+}
+
 TEST_F(RunFolder, ANewRunRefusesAFolderHoldingFiles) {
   make_dirs(run_ + "/checkpoints");
   write_file_atomic(run_ + "/config.pbtxt", "algorithm: \"maddpg\"\n");
