@@ -10,7 +10,7 @@ target_include_directories(cimarl PRIVATE ${PROJECT_SOURCE_DIR})
 # `cimarl experiment`: plans of runs, the process pool, results (depends on the command line
 # and file formats of train/eval only, not on the learner).
 cimarl_proto_library(cimarl_experiment_proto cli/proto/experiment.proto)
-cimarl_library(cimarl_experiment experiment/plan.cc experiment/process.cc experiment/run_files.cc
+cimarl_library(cimarl_experiment experiment/plan.cc experiment/run_files.cc
                experiment/runner.cc experiment/results.cc experiment/stats.cc
                experiment/learning_speed.cc)
 target_link_libraries(cimarl_experiment PUBLIC cimarl_experiment_proto cimarl_common

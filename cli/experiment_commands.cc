@@ -18,6 +18,7 @@ struct ExperimentArgs {
   std::string out;
   std::string results;
   int jobs = 0;
+  double grace_s = experiment::kDefaultStopGraceS;
   bool dry_run = false;
   bool results_only = false;
 };
@@ -35,7 +36,7 @@ void run_experiment(const ExperimentArgs& a, CommandContext& ctx) {
   }
   experiment::RunnerReport runs;
   if (!a.results_only) {
-    runs = experiment::run_plan(lp);
+    runs = experiment::run_plan(lp, a.grace_s);
     if (runs.interrupted) {
       std::fprintf(stderr,
                    "[experiment] interrupted; results not written (--results-only writes "
@@ -66,6 +67,11 @@ void register_experiment_commands(CLI::App& app, CommandContext& ctx) {
       ->check(in_range(1, 64));
   cmd->add_option("--results", args->results,
                   "Markdown results file (default: the plan's results, docs/RESULTS.md)");
+  cmd->add_option("--grace", args->grace_s,
+                  "Seconds between the SIGINT that Ctrl-C or SIGTERM sends the running children "
+                  "(training saves a checkpoint) and the SIGKILL of those still running")
+      ->capture_default_str()
+      ->check(in_real_range(0.01, experiment::kMaxStopGraceS));
   cmd->add_flag("--dry-run", args->dry_run,
                 "Print every run, its state and its commands; start nothing, write nothing");
   cmd->add_flag("--results-only", args->results_only,

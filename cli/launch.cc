@@ -1,10 +1,11 @@
-// `cimarl launch CONFIG`: the flags, checked before anything starts, then the supervisor
+// `cimarl launch CONFIG`: the flags, checked before anything starts, then the run
 // (distributed/launcher.h) with replay, learner and K workers on this host over loopback DDS
-// (or --dds-config).
+// (or --dds-config), then the evaluation of its final checkpoint.
 #include "cli/launch.h"
 
 #include <atomic>
 #include <csignal>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <memory>
@@ -23,6 +24,9 @@
 #include "common/run_folder.h"
 #include "distributed/launcher.h"
 #include "distributed/service_context.h"
+#include "learner/algorithm.h"
+#include "learner/checkpoint.h"
+#include "learner/evaluate.h"
 #include "sim/env.h"
 
 namespace cimarl::cli {
@@ -31,8 +35,11 @@ namespace {
 std::atomic<bool> g_launch_stop{false};
 void on_launch_signal(int /*sig*/) { g_launch_stop.store(true); }
 
-// The flags of `cimarl launch`: the config and how to change it, then the supervisor's.
+// The flags of `cimarl launch`: the config and how to change it, the final evaluation's,
+// then the run's.
 struct LaunchArgs : LaunchOptions {
+  int eval_episodes = 1000;
+  int64_t eval_seed = 12345;
   std::string config;
   std::string out;
   std::vector<std::string> sets;
@@ -74,6 +81,28 @@ void refuse_another_experiment(const std::string& run_dir, const config::Experim
                                 differs + "); pass --overwrite to move it aside to " + run_dir +
                                 ".old-<time>, or another --out");
   }
+}
+
+// The run's latest checkpoint over --eval-episodes test episodes (no exploration); the last
+// line printed is the JSON of `cimarl eval --json`.
+void evaluate_final_checkpoint(const LaunchArgs& a, const config::ExperimentConfig& cfg,
+                               const std::string& run_dir, const LaunchOutcome& run) {
+  std::string used;
+  const proto::Checkpoint ckpt = read_latest_checkpoint(run_dir, &used);
+  auto algorithm = make_algorithm(cfg, make_service_context(cfg).layout);
+  algorithm->load(ckpt.learner());
+  const EvalResult r = evaluate(cfg, algorithm->policy().block(), a.eval_episodes,
+                                static_cast<uint64_t>(a.eval_seed));
+  std::printf(
+      "run %s: %llu episodes, %llu env steps, %lld updates, %d worker restarts; "
+      "checkpoint %s\n",
+      run_dir.c_str(), static_cast<unsigned long long>(run.episodes),
+      static_cast<unsigned long long>(run.env_steps), static_cast<long long>(algorithm->updates()),
+      run.worker_restarts, used.c_str());
+  std::printf("eval over %d episodes (seed %lld, no exploration): %s\n", r.episodes,
+              static_cast<long long>(a.eval_seed), describe_metrics(r).c_str());
+  std::printf("%s\n", to_json(r).c_str());
+  std::fflush(stdout);
 }
 
 void run_launch(const LaunchArgs& a, CommandContext& ctx) {
@@ -130,7 +159,9 @@ void run_launch(const LaunchArgs& a, CommandContext& ctx) {
     spdlog::warn("--overwrite: the run that was in {} moved to {}", run_dir, claim.moved_to());
   }
   record_build(run_dir, "launch");
-  ctx.exit_code = run_launcher(checked, cfg, run_dir, g_launch_stop);
+  const LaunchOutcome run = run_launcher(checked, cfg, run_dir, g_launch_stop);
+  ctx.exit_code = run.exit_code;
+  if (run.exit_code != kLaunchGivenUpExitCode) evaluate_final_checkpoint(a, cfg, run_dir, run);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 cimarl_proto_library(cimarl_proto common/proto/config.proto common/proto/tensorboard_event.proto)
 
-cimarl_library(cimarl_common config.cc log.cc checksum.cc files.cc machine.cc run_folder.cc
+cimarl_library(cimarl_common config.cc log.cc checksum.cc files.cc machine.cc process.cc run_folder.cc
                thread_pool.cc)
 target_link_libraries(cimarl_common PUBLIC cimarl_proto spdlog::spdlog Threads::Threads)
 # The commit this binary is built from (common/build_info.h): cmake/build_info.cmake runs at

@@ -17,7 +17,8 @@ cimarl_library(cimarl_learner_service learner_service.cc)
 target_link_libraries(cimarl_learner_service PUBLIC cimarl_service_context cimarl_learner
                       cimarl_trainer cimarl_tensorboard)
 
-# `cimarl launch`'s supervisor: the roles as child processes, restarts, status.jsonl.
-cimarl_library(cimarl_launcher launcher.cc)
-target_link_libraries(cimarl_launcher PUBLIC cimarl_service_context cimarl_trainer
+# `cimarl launch`'s run: the roles as supervised child processes (restarts, give-up, the
+# watchdog), their statuses on a board written to status.jsonl.
+cimarl_library(cimarl_launcher launcher.cc supervisor.cc status_board.cc)
+target_link_libraries(cimarl_launcher PUBLIC cimarl_service_context cimarl_replay
                       nlohmann_json::nlohmann_json)

@@ -1,8 +1,11 @@
-// The supervisor of a one-host distributed run (`cimarl launch`, cli/launch.cc): replay,
-// learner and K workers as child processes of this binary over DDS.
+// A one-host distributed run (`cimarl launch`, cli/launch.cc): replay, learner and K workers
+// as child processes of this binary over DDS, supervised (distributed/supervisor.h), their
+// Status messages on a board (distributed/status_board.h) written to <run>/status.jsonl every
+// second, one progress line. The final evaluation is cli/launch.cc's.
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <string>
 
 #include "common/config.h"
@@ -19,8 +22,6 @@ constexpr int kMinHangTimeoutPeriods = 3;
 // What the supervisor does beyond the config (the flags of `cimarl launch`, checked there).
 struct LaunchOptions {
   int workers = 1;
-  int eval_episodes = 1000;
-  int64_t eval_seed = 12345;
   double grace_s = 10;  // SIGTERM -> SIGKILL at a stop (at most kMaxGraceS)
   int max_participants = 32;
   bool no_progress = false;
@@ -41,11 +42,19 @@ struct LaunchOptions {
   double log_max_mb = 64;
 };
 
+// How a launch ended, from the last line of status.jsonl.
+struct LaunchOutcome {
+  int exit_code = 0;  // 0 (episodes reached), 130 (stopped), kLaunchGivenUpExitCode
+  uint64_t episodes = 0, env_steps = 0;
+  int worker_restarts = 0;
+};
+
 // Runs replay, learner and options.workers workers in `run_dir` (made if missing) with
 // `cfg` (validated, run id set) until the workers' episodes reach cfg.train.episodes or
-// `stop` turns true, stops them in order, evaluates the final checkpoint and prints it.
-// Returns 0 (episodes reached), 130 (stopped) or kLaunchGivenUpExitCode.
-int run_launcher(const LaunchOptions& options, const config::ExperimentConfig& cfg,
-                 const std::string& run_dir, const std::atomic<bool>& stop);
+// `stop` turns true, then stops them in order (workers; learner and replay together once
+// replay has stored what the workers sent, bounded). A child given up on is named, with its
+// last log line, on stderr.
+LaunchOutcome run_launcher(const LaunchOptions& options, const config::ExperimentConfig& cfg,
+                           const std::string& run_dir, const std::atomic<bool>& stop);
 
 }  // namespace cimarl

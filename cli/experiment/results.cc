@@ -11,11 +11,11 @@
 #include <sstream>
 
 #include "cli/experiment/learning_speed.h"
-#include "cli/experiment/process.h"
 #include "cli/experiment/run_files.h"
 #include "cli/experiment/stats.h"
 #include "common/files.h"
 #include "common/machine.h"
+#include "common/process.h"
 
 namespace cimarl::experiment {
 namespace {

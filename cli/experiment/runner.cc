@@ -13,9 +13,9 @@
 #include <map>
 #include <thread>
 
-#include "cli/experiment/process.h"
 #include "cli/experiment/run_files.h"
 #include "common/files.h"
+#include "common/process.h"
 
 namespace cimarl::experiment {
 namespace {
@@ -97,7 +97,7 @@ class RateBook {
 
 class PlanRunner {
  public:
-  explicit PlanRunner(const LoadedPlan& lp) : lp_(lp), exe_(self_exe()) {}
+  PlanRunner(const LoadedPlan& lp, double grace_s) : lp_(lp), grace_s_(grace_s), exe_(self_exe()) {}
   RunnerReport run();
 
  private:
@@ -106,9 +106,10 @@ class PlanRunner {
   void finished(Active a, int wait_status);
   void fail(const Active& a, const std::string& why);
   void print_progress(bool force);
-  void stop_children(int sig);
+  void stop_children(int signals_handled);
 
   const LoadedPlan& lp_;
+  double grace_s_;
   std::string exe_;
   std::deque<const RunSpec*> queue_;
   std::vector<Active> active_;
@@ -161,9 +162,11 @@ void PlanRunner::start_stage(const RunSpec& run, Stage stage) {
   a.eval = eval;
   a.started = Clock::now();
   a.episodes_at_start = stage == Stage::kTrain ? last_logged_episode(run.dir) : 0;
+  std::vector<std::string> argv = {exe_};
+  argv.insert(argv.end(), args.begin(), args.end());
   // Evaluation's stdout is kept apart: its last line is the result.
-  a.pid = stage == Stage::kEval ? spawn_child(exe_, args, eval_out_path(a), run.log_path())
-                                : spawn_child(exe_, args, run.log_path(), run.log_path(), true);
+  a.pid = stage == Stage::kEval ? start_process(argv, {eval_out_path(a), true, run.log_path()})
+                                : start_process(argv, {run.log_path()});
   const std::string what = stage == Stage::kEval   ? (eval < 0 ? "eval" : "eval " + eval_label(a))
                            : args[1] == "--resume" ? "resume training"
                                                    : "train";
@@ -294,8 +297,25 @@ void PlanRunner::print_progress(bool force) {
   std::fflush(stderr);
 }
 
-void PlanRunner::stop_children(int sig) {
-  for (const auto& a : active_) kill(a.pid, sig);
+// SIGINT to every child (training saves a checkpoint), SIGKILL to those still running after
+// the grace period or at another signal; each then finished as usual.
+void PlanRunner::stop_children(int signals_handled) {
+  std::vector<pid_t> pids;
+  for (const auto& a : active_) pids.push_back(a.pid);
+  bool cut_short = false;
+  const std::vector<StoppedProcess> stopped = stop_processes(pids, SIGINT, grace_s_, [&] {
+    cut_short = g_signals.load() > signals_handled;
+    return cut_short;
+  });
+  size_t killed = 0;
+  for (const StoppedProcess& p : stopped) killed += p.killed ? 1 : 0;
+  if (killed > 0) {
+    std::fprintf(stderr, "[experiment] killing %zu children (%s)\n", killed,
+                 cut_short ? "signalled again" : "still running after --grace");
+  }
+  const std::vector<Active> active = active_;
+  active_.clear();
+  for (size_t i = 0; i < stopped.size(); ++i) finished(active[i], stopped[i].wait_status);
 }
 
 RunnerReport PlanRunner::run() {
@@ -343,20 +363,16 @@ RunnerReport PlanRunner::run() {
       }
     }
     const int signals = g_signals.load();
-    if (signals > signals_handled) {
-      if (!stopping_) {
-        stopping_ = true;
-        report_.interrupted = true;
-        std::fprintf(stderr,
-                     "%s[experiment] stopping: SIGINT to %zu running children (training saves a "
-                     "checkpoint; again to kill them)\n",
-                     tty_ ? "\r\033[K" : "", active_.size());
-        stop_children(SIGINT);
-      } else {
-        std::fprintf(stderr, "[experiment] killing %zu children\n", active_.size());
-        stop_children(SIGKILL);
-      }
+    if (signals > signals_handled && !stopping_) {
+      stopping_ = true;
+      report_.interrupted = true;
+      std::fprintf(stderr,
+                   "%s[experiment] stopping: SIGINT to %zu running children (training saves a "
+                   "checkpoint; killed after --grace %g s, or again to kill them)\n",
+                   tty_ ? "\r\033[K" : "", active_.size(), grace_s_);
+      stop_children(signals);
       signals_handled = signals;
+      continue;
     }
     int status = 0;
     const pid_t pid = waitpid(-1, &status, WNOHANG);
@@ -385,7 +401,9 @@ RunnerReport PlanRunner::run() {
 
 }  // namespace
 
-RunnerReport run_plan(const LoadedPlan& lp) { return PlanRunner(lp).run(); }
+RunnerReport run_plan(const LoadedPlan& lp, double grace_s) {
+  return PlanRunner(lp, grace_s).run();
+}
 
 void print_dry_run(const LoadedPlan& lp) {
   const std::string exe = self_exe();

@@ -1,6 +1,7 @@
 // Runs the unfinished runs of a plan, `jobs` at a time, as child processes of the cimarl
 // binary: train (or resume), then evaluate. Reports progress on stderr; SIGINT/SIGTERM stop
-// the children with SIGINT (training saves a checkpoint) so that the next invocation resumes.
+// the children with SIGINT (training saves a checkpoint) so that the next invocation resumes,
+// and SIGKILL those still running after a grace period (or at another signal).
 #pragma once
 
 #include "cli/experiment/plan.h"
@@ -13,8 +14,12 @@ struct RunnerReport {
   bool interrupted = false;
 };
 
+// Default seconds between the SIGINT of a stop and the SIGKILL (`experiment --grace`).
+constexpr double kDefaultStopGraceS = 60;
+constexpr double kMaxStopGraceS = 3600;
+
 // Runs everything in `lp.runs` that has no evaluation yet.
-RunnerReport run_plan(const LoadedPlan& lp);
+RunnerReport run_plan(const LoadedPlan& lp, double grace_s = kDefaultStopGraceS);
 
 // Prints every run, its status and the command it would run next (nothing is started).
 void print_dry_run(const LoadedPlan& lp);
