@@ -132,14 +132,21 @@ struct Checker {
            " transitions, but " + std::to_string(stored_before) + " were stored " +
            std::to_string(snapshot_period_s + 3) + " s before the kill");
     }
-    // Launch keeps the dead replay's last counters until the new one reports: that stale
-    // value ends at the first line whose stored count differs from it. From there on the
-    // restarted replay never reports fewer than its snapshot holds.
+    // Launch keeps the dead replay's last counters until the new one reports: the first line
+    // with the new one's is the first whose counters_from.replay is another process (in
+    // records without that key, the first whose stored count differs from the stale one).
+    // From there on the restarted replay never reports fewer than its snapshot holds.
     const int64_t stale = num(status[std::min(l, status.size() - 1)], "transitions_stored");
+    const int64_t killed_pid = e.value("pid", int64_t{-1});
+    auto successor_reported = [&](const json& line) {
+      if (!line.contains("counters_from")) return num(line, "transitions_stored") != stale;
+      const int64_t from = line["counters_from"].value("replay", int64_t{-1});
+      return from != -1 && from != killed_pid;
+    };
     size_t ready = status.size();
     for (size_t i = l; i < status.size() && t_of(status[i]) <= tk + window_s; ++i) {
       const int64_t stored = num(status[i], "transitions_stored");
-      if (ready == status.size() && stored != stale) ready = i;
+      if (ready == status.size() && successor_reported(status[i])) ready = i;
       if (ready != status.size() && stored < n_snap) {
         fail("replay kill " + std::to_string(index) + ": the restarted replay reports " +
              std::to_string(stored) + " stored, fewer than its snapshot's " +
@@ -361,8 +368,8 @@ int run(int argc, char** argv) {
         static_cast<long long>(num(last, "worker_restarts")),
         static_cast<long long>(num(last, "replay_restarts")),
         static_cast<long long>(num(last, "learner_restarts")));
-    // Not a check: launch sums a killed worker's counters at its last status, so what it
-    // sent after that is stored but not in transitions_published.
+    // Not a check: what was published and neither stored nor counted as a gap (0 without
+    // loss; a killed worker's last sends count from what replay received of it).
     std::printf("published - stored - gaps x %lld = %lld transitions\n",
                 static_cast<long long>(c.tpm),
                 static_cast<long long>(num(last, "transitions_published") -

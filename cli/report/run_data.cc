@@ -81,7 +81,7 @@ void flatten(const nlohmann::json& j, const std::string& prefix,
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
     // Process ids and the ages of the counters: not counters.
-    if (key == "pids" || key == "status_age_s") continue;
+    if (key == "pids" || key == "status_age_s" || key == "counters_from") continue;
     if (it->is_object()) {
       flatten(*it, key, out);
     } else if (it->is_number()) {

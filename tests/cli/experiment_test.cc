@@ -221,6 +221,67 @@ TEST_F(ExperimentCli, SigintStopsChildrenAndTheNextInvocationResumes) {
   EXPECT_TRUE(fs::exists(run + ".eval.json"));
 }
 
+// A child that does not end on the stop's SIGINT (here stopped, SIGSTOP, so the signal stays
+// pending) is killed after --grace: the experiment ends instead of waiting for ever.
+TEST_F(ExperimentCli, AChildThatDoesNotStopIsKilledAfterTheGrace) {
+  const std::string configs = std::string(CIMARL_SOURCE_DIR) + "/configs/";
+  const std::string plan =
+      write("long.pbtxt",
+            "name: \"long\"\nout: \"" + dir_ + "/runs\"\nresults: \"" + dir_ +
+                "/R.md\"\neval_episodes: 10\nset: \"train.batch_size=64\"\n"
+                "set: \"train.warmup_transitions=200\"\nset: \"train.log_every_episodes=20\"\n"
+                "task { scenario: \"sparse_spread\" episodes: 100000 }\n"
+                "entry { label: \"DDPG\" config: \"" +
+                configs + "ddpg_{scenario}.pbtxt\" seeds: 1 reference: true }\n");
+  const std::string run = dir_ + "/runs/sparse_spread/DDPG_s1";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = open((dir_ + "/out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    execl(CIMARL_BINARY, CIMARL_BINARY, "experiment", plan.c_str(), "--grace", "0.5",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // The training child, once it has logged its first row.
+  pid_t child = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (child <= 0 && std::chrono::steady_clock::now() < deadline) {
+    std::ifstream csv(run + "/metrics.csv");
+    std::string header, row;
+    if (std::getline(csv, header) && std::getline(csv, row)) {
+      const std::string p = std::to_string(pid);
+      std::ifstream children("/proc/" + p + "/task/" + p + "/children");
+      children >> child;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_GT(child, 0) << read_file(dir_ + "/out");
+  ASSERT_EQ(kill(child, SIGSTOP), 0);
+  kill(pid, SIGINT);
+  int status = 0;
+  pid_t ended = 0;
+  const auto exit_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while ((ended = waitpid(pid, &status, WNOHANG)) == 0 &&
+         std::chrono::steady_clock::now() < exit_deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (ended != pid) {  // it waits on the stopped child: the bug this test is for
+    kill(child, SIGKILL);
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+    FAIL() << "experiment did not end after --grace; " << read_file(dir_ + "/out");
+  }
+  const std::string out = read_file(dir_ + "/out");
+  ASSERT_TRUE(WIFEXITED(status)) << out;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << out;
+  EXPECT_NE(out.find("[experiment] killing 1 children (still running after --grace)"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(kill(child, 0), -1);  // killed and reaped, not left stopped
+}
+
 TEST_F(ExperimentCli, AFailedRunIsReportedAndThePlanGoesOn) {
   // env.reward_variant is checked by `cimarl train` (the environment), not by the plan.
   const std::string plan =

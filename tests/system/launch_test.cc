@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <string>
@@ -102,13 +103,16 @@ TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
     std::ifstream lines(status_path);
     std::string line;
     const pid_t new_replay = read_json_file(run + "/children.json")["replay"].get<pid_t>();
+    int from_new_replay = 0;
     while (std::getline(lines, line)) {
       const json s = json::parse(line);
-      if (s["pids"]["replay"].get<pid_t>() == new_replay &&
-          s["transitions_stored"].get<int64_t>() > 0) {
+      // The lines that carry the new replay's counters (before, the dead one's stood).
+      if (s["counters_from"]["replay"].get<pid_t>() == new_replay) {
         EXPECT_GE(s["transitions_stored"].get<int64_t>(), in_snapshot) << line;
+        ++from_new_replay;
       }
     }
+    EXPECT_GT(from_new_replay, 0);
     EXPECT_EQ(read_json_file(run + "/children.json")["learner"].get<pid_t>(), learner);
     EXPECT_EQ(counter("learner_restarts"), 0);
     // The counters are the new replay's, received within the last status periods.
@@ -250,6 +254,54 @@ TEST(SystemLaunch, StopsAtTheEpisodesAskedFor) {
       << read_file(run + ".out");
   std::filesystem::remove_all(run);
   std::filesystem::remove(run + ".out");
+}
+
+// A worker killed between two statuses had sent transitions its last status does not count;
+// launch counts them from what replay received of it, so at the end of a run without loss
+// every stored transition is a published one (before, thousands short: the worker never
+// pauses here, replay.max_unserved_rounds=0). Each line names the processes whose counters
+// it carries.
+TEST(SystemLaunch, CountsAKilledWorkersLastSendsAsPublished) {
+  const std::string run = temp_dir("launch_killed_worker");
+  const std::string status_path = run + "/status.jsonl";
+  const std::vector<std::string> args =
+      launch_argv(run, test_domain(10), 1,
+                  {"--episodes", "10000000", "--eval-episodes", "5", "--restart-delay", "0.1",
+                   "--set", "dds.status_period_ms=200", "--set", "train.warmup_transitions=500",
+                   "--set", "replay.max_unserved_rounds=0"});
+  LaunchProcess launch(args, run + "/launch.out");
+  auto counter = [&](const char* key) -> int64_t {
+    const json s = last_json_line(status_path);
+    return s.is_null() ? -1 : s[key].get<int64_t>();
+  };
+  ASSERT_TRUE(wait_until([&] { return counter("transitions_stored") > 2000; }, seconds(60)))
+      << read_file(run + "/launch.out");
+  const json children = read_json_file(run + "/children.json");
+  const pid_t worker = children["workers"][0].get<pid_t>();
+  const pid_t replay = children["replay"].get<pid_t>();
+  const pid_t learner = children["learner"].get<pid_t>();
+  ASSERT_EQ(kill(worker, SIGKILL), 0);
+  ASSERT_TRUE(wait_until([&] { return counter("worker_restarts") == 1; }, seconds(30)));
+  const int64_t stored = counter("transitions_stored");
+  ASSERT_TRUE(
+      wait_until([&] { return counter("transitions_stored") > stored + 1000; }, seconds(60)))
+      << last_json_line(status_path);
+  const pid_t successor = read_json_file(run + "/children.json")["workers"][0].get<pid_t>();
+  ASSERT_EQ(kill(launch.pid(), SIGTERM), 0);
+  ASSERT_EQ(launch.wait_exit(seconds(90)), 130) << read_file(run + "/launch.out");
+  const json last = last_json_line(status_path);
+  ASSERT_FALSE(last.is_null());
+  EXPECT_EQ(last["transition_gaps"].get<int64_t>(), 0) << last;
+  EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
+  EXPECT_EQ(last["counters_from"]["replay"].get<pid_t>(), replay) << last;
+  EXPECT_EQ(last["counters_from"]["learner"].get<pid_t>(), learner) << last;
+  // Both worker processes' counters are in the sums.
+  std::vector<pid_t> summed = last["counters_from"]["workers"].get<std::vector<pid_t>>();
+  std::sort(summed.begin(), summed.end());
+  std::vector<pid_t> both = {worker, successor};
+  std::sort(both.begin(), both.end());
+  EXPECT_EQ(summed, both) << last;
+  std::filesystem::remove_all(run);
 }
 
 // The generated run id is not only the time and pid (both guessable): two made in the same
