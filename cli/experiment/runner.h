@@ -14,8 +14,9 @@ struct RunnerReport {
   bool interrupted = false;
 };
 
-// Default seconds between the SIGINT of a stop and the SIGKILL (`experiment --grace`).
-constexpr double kDefaultStopGraceS = 60;
+// Default seconds between the SIGINT of a stop and the SIGKILL (`experiment --grace`): long
+// enough for a training child to finish a periodic evaluation and save its checkpoint.
+constexpr double kDefaultStopGraceS = 300;
 constexpr double kMaxStopGraceS = 3600;
 
 // Runs everything in `lp.runs` that has no evaluation yet.
