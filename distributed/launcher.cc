@@ -310,11 +310,11 @@ LaunchOutcome Launcher::run() {
     if (board_.transitions_stored() >= board_.transitions_published()) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  // Both at once: the learner's final checkpoint and replay's final snapshot overlap.
+  // Both at once: the learner's final checkpoint and replay's final snapshot overlap (the
+  // learner's second SIGTERM is harmless).
   std::vector<SupervisedChild*> services = learner;
   services.insert(services.end(), replay.begin(), replay.end());
-  supervisor_.stop(services,
-                   [this] { take_statuses(); });  // the learner's second SIGTERM: harmless
+  supervisor_.stop(services, [this] { take_statuses(); });
   take_statuses();
   const StatusLine last = write_line(true);
   std::fclose(jsonl);
