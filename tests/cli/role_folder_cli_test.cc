@@ -20,8 +20,8 @@ using RoleFolderCli = testing::CliDirTest;
 
 // Runs `cimarl ARGS` bounded in time (a role that did start would run until stopped).
 testing::RunResult run_bounded(const std::string& args) {
-  const std::string command = "timeout -s KILL 60 " + std::string(CIMARL_BINARY) + " " + args +
-                              " 2>&1";
+  const std::string command =
+      "timeout -s KILL 60 " + std::string(CIMARL_BINARY) + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return {-1, "popen failed"};
   std::string output;
@@ -42,11 +42,11 @@ TEST_F(RoleFolderCli, ASecondWriterOfARoleIsRefusedNamingTheHolder) {
                         Case{"worker 3", "worker3", "worker --worker-id 3"}}) {
     SCOPED_TRACE(c.role);
     const RoleLock held(run, c.lock);
-    const auto r = run_bounded(c.args + " " + config + " --out " + run + " --domain 231 --run-id rolelock");
+    const auto r =
+        run_bounded(c.args + " " + config + " --out " + run + " --domain 231 --run-id rolelock");
     EXPECT_NE(r.exit_code, 0) << r.output;
     EXPECT_NE(r.output.find(run + ": in use by another " + c.lock + " (process " +
-                            std::to_string(::getpid()) + " holds " + run + "/" + c.lock +
-                            ".lock)"),
+                            std::to_string(::getpid()) + " holds " + run + "/" + c.lock + ".lock)"),
               std::string::npos)
         << r.output;
     EXPECT_EQ(r.output.find(" of run "), std::string::npos) << r.output;  // no participant
