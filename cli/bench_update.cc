@@ -12,8 +12,8 @@
 #include "cli/flag_checks.h"
 #include "common/config.h"
 #include "common/machine.h"
+#include "driver/trainer.h"
 #include "learner/algorithm.h"
-#include "learner/trainer.h"
 #include "sim/env.h"
 
 namespace cimarl::cli {

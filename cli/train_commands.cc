@@ -14,9 +14,9 @@
 #include "common/build_info.h"
 #include "common/config.h"
 #include "common/run_folder.h"
+#include "driver/trainer.h"
 #include "learner/checkpoint.h"
 #include "learner/evaluate.h"
-#include "learner/trainer.h"
 
 namespace cimarl::cli {
 namespace {

@@ -7,7 +7,8 @@
 #   nn, sim, replay   common/ and themselves
 #   actor             + nn, sim, replay
 #   learner           + actor
-#   distributed       + learner, common/dds, idl
+#   driver            + learner (what drives an algorithm: schedule, files, resume)
+#   distributed       + driver, common/dds, idl
 #   cli, tests, bench anything
 #
 # So only distributed/ (and cli/) touch DDS.
@@ -18,7 +19,7 @@
 set -euo pipefail
 
 if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then
-  sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 root="${1:-$(cd "$(dirname "$0")/.." && pwd)}"
@@ -33,7 +34,8 @@ declare -A allowed=(
   [replay]="common replay"
   [actor]="common nn sim replay actor"
   [learner]="common nn sim replay actor learner"
-  [distributed]="common common/dds idl nn sim replay actor learner distributed"
+  [driver]="common nn sim replay actor learner driver"
+  [distributed]="common common/dds idl nn sim replay actor learner driver distributed"
 )
 
 bad=0

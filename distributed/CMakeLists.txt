@@ -4,7 +4,8 @@
 # What every role derives from the config (identity, shapes, schedule) and shares: Status
 # publishing, reader waitsets, the policy-lag summary.
 cimarl_library(cimarl_service_context service_context.cc)
-target_link_libraries(cimarl_service_context PUBLIC cimarl_algorithm_info cimarl_sim cimarl_dds)
+target_link_libraries(cimarl_service_context PUBLIC cimarl_algorithm_info cimarl_sim cimarl_replay
+                      cimarl_dds)
 
 # The three roles.
 cimarl_library(cimarl_replay_service replay_service.cc)
@@ -13,7 +14,7 @@ cimarl_library(cimarl_rollout_service rollout_service.cc insert_budget_gate.cc)
 target_link_libraries(cimarl_rollout_service PUBLIC cimarl_service_context cimarl_actor
                       cimarl_tensorboard)
 cimarl_library(cimarl_learner_service learner_service.cc)
-# cimarl_trainer: the periodic evaluation (learner/periodic_eval.h) in the learner process.
+# cimarl_trainer: the training driver (driver/training_driver.h), as `cimarl train`'s.
 target_link_libraries(cimarl_learner_service PUBLIC cimarl_service_context cimarl_learner
                       cimarl_trainer cimarl_tensorboard)
 

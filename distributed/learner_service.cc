@@ -17,7 +17,6 @@
 namespace cimarl {
 namespace {
 
-constexpr int kKeepCheckpoints = 3;
 constexpr size_t kLagWindow = 1000;
 
 }  // namespace
@@ -26,7 +25,8 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
                                LearnerServiceOptions options)
     : ctx_(ctx),
       options_(std::move(options)),
-      algorithm_(make_algorithm(ctx.cfg, ctx.layout)),
+      driver_(ctx.cfg, ctx.layout, ctx.metric_names, ctx.episode_length,
+              TrainingDriverOptions{options_.run_dir, "learner", {}}),
       requests_writer_(participant),
       batches_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kSampleBatches)),
       weights_writer_(participant),
@@ -41,24 +41,19 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
   const size_t slot_floats =
       static_cast<size_t>(ctx_.cfg.train().batch_size()) * ctx_.layout.row_width();
   slots_.assign(capacity, std::vector<float>(slot_floats));
-  round_ptrs_.resize(algorithm_->batches_per_round());
+  round_ptrs_.resize(driver_.algorithm().batches_per_round());
   lags_.reserve(kLagWindow);
-  next_log_ = ctx_.cfg.train().log_every_episodes();
-  next_checkpoint_ = ctx_.cfg.train().checkpoint_every_episodes();
-  periodic_eval_ = std::make_unique<PeriodicEval>(ctx_.cfg, ctx_.metric_names);
   if (!options_.run_dir.empty()) {
     make_dirs(options_.run_dir);
     if (options_.resume) resume_from_checkpoint();
     if (!std::filesystem::exists(options_.run_dir + "/config.pbtxt")) {
       write_file_atomic(options_.run_dir + "/config.pbtxt", to_text(ctx_.cfg));
     }
-    csv_ = std::make_unique<MetricsCsv>(options_.run_dir + "/metrics.csv", ctx_.metric_names,
-                                        csv_columns());
-    tensorboard_ = std::make_unique<EventFileWriter>(options_.run_dir + "/tb/learner");
+    driver_.open_files();
   }
   start_s_ = last_checkpoint_s_ = last_batch_s_ = monotonic_seconds();
   last_scalars_steps_ = total_env_steps();
-  last_scalars_updates_ = algorithm_->updates();
+  last_scalars_updates_ = driver_.algorithm().updates();
 }
 
 LearnerService::~LearnerService() = default;
@@ -73,19 +68,14 @@ void LearnerService::resume_from_checkpoint() {
                              ckpt.scenario() + ", this run is " + ctx_.cfg.algorithm() + " on " +
                              ctx_.cfg.scenario());
   }
-  algorithm_->load(ckpt.learner());
+  driver_.resume(ckpt);
   for (const auto& w : ckpt.worker_progress()) {
     WorkerReport& r = workers_[{w.worker_id(), w.process_id()}];
     r.episodes = w.episodes();
     r.env_steps = w.env_steps();
   }
-  resumed_updates_ = algorithm_->updates();
-  resumed_version_ = algorithm_->policy().version();
-  const int64_t every_log = ctx_.cfg.train().log_every_episodes();
-  const int64_t every_ckpt = ctx_.cfg.train().checkpoint_every_episodes();
-  next_log_ = (ckpt.episodes() / every_log + 1) * every_log;
-  next_checkpoint_ = (ckpt.episodes() / every_ckpt + 1) * every_ckpt;
-  periodic_eval_->resume_at(ckpt.episodes());
+  resumed_updates_ = driver_.algorithm().updates();
+  resumed_version_ = driver_.algorithm().policy().version();
   write_file_atomic(options_.run_dir + "/learner_resume.json",
                     "{\"checkpoint\": \"" + used +
                         "\", \"updates\": " + std::to_string(resumed_updates_) +
@@ -108,7 +98,7 @@ int64_t LearnerService::total_env_steps() const {
 }
 
 void LearnerService::publish_weights() {
-  const PolicySet& policy = algorithm_->policy();
+  const PolicySet& policy = driver_.algorithm().policy();
   const cimarl_msg_PolicyWeights msg =
       dds::borrow_policy_weights(ctx_.identity.run_id, ctx_.identity.fingerprint, policy.version(),
                                  policy.block().data(), policy.block().size());
@@ -215,7 +205,7 @@ void LearnerService::on_status(const cimarl_msg_Status& msg) {
   r.episode_return = msg.episode_return;
   r.metrics.assign(msg.episode_metrics._buffer,
                    msg.episode_metrics._buffer + msg.episode_metrics._length);
-  const uint64_t version = algorithm_->policy().version();
+  const uint64_t version = driver_.algorithm().policy().version();
   const uint64_t lag = version > msg.policy_version ? version - msg.policy_version : 0;
   if (lags_.size() < kLagWindow) {
     lags_.push_back(lag);
@@ -226,15 +216,15 @@ void LearnerService::on_status(const cimarl_msg_Status& msg) {
 }
 
 void LearnerService::update_round() {
-  const int per_update = algorithm_->batches_per_round();
-  for (int u = 0; u < ctx_.cfg.train().updates_per_round(); ++u) {
+  const int per_update = driver_.algorithm().batches_per_round();
+  driver_.update_round([&](int /*update*/) {
     for (int k = 0; k < per_update; ++k) {
       round_ptrs_[k] = slots_[(ready_head_ + k) % slots_.size()].data();
     }
-    algorithm_->update_round(round_ptrs_.data());
     ready_head_ = (ready_head_ + per_update) % slots_.size();
     ready_count_ -= per_update;
-  }
+    return round_ptrs_.data();
+  });
   publish_weights();
 }
 
@@ -271,8 +261,8 @@ int LearnerService::poll(std::chrono::nanoseconds wait) {
     // evaluations, CSV lines, checkpoints and heartbeat must not wait for that to end.
     // Evaluated before the CSV line so that the line of this episode count shows it.
     {
-      const BusyScope busy(status_, periodic_eval_->due(total_episodes()));
-      periodic_eval_->maybe_run(total_episodes(), algorithm_->policy().block());
+      const BusyScope busy(status_, driver_.evaluation_due(total_episodes()));
+      driver_.maybe_evaluate(total_episodes());
     }
     log_metrics();
     maybe_checkpoint();
@@ -281,20 +271,13 @@ int LearnerService::poll(std::chrono::nanoseconds wait) {
   return rounds;
 }
 
-std::vector<Metric> LearnerService::csv_columns() const {
-  std::vector<Metric> columns = algorithm_->metrics();
-  const std::vector<Metric>& eval = periodic_eval_->columns();
-  columns.insert(columns.end(), eval.begin(), eval.end());
-  return columns;
-}
-
 void LearnerService::log_metrics() {
   const int64_t episodes = total_episodes();
-  if (csv_ == nullptr || episodes < next_log_) return;
+  if (options_.run_dir.empty() || !driver_.take_log_due(episodes)) return;
   // Mean over the workers that reported episodes of each one's recent means.
   EpisodeSummary summary{episodes,
                          total_env_steps(),
-                         algorithm_->updates(),
+                         driver_.algorithm().updates(),
                          monotonic_seconds() - start_s_,
                          0.0,
                          std::vector<double>(ctx_.metric_names.size(), 0.0)};
@@ -311,45 +294,21 @@ void LearnerService::log_metrics() {
     summary.episode_return /= n;
     for (double& m : summary.metrics) m /= n;
   }
-  csv_->write(summary, csv_columns());
-  if (tensorboard_ != nullptr) {
-    std::vector<Scalar> row;
-    row.reserve(1 + summary.metrics.size() + algorithm_->metrics().size());
-    row.push_back({"train/return", summary.episode_return});
-    for (size_t k = 0; k < summary.metrics.size(); ++k) {
-      row.push_back({"train/" + ctx_.metric_names[k], summary.metrics[k]});
-    }
-    for (const Metric& m : csv_columns()) row.push_back({metric_tag(m.name), m.value});
-    tensorboard_->add(summary.env_steps, std::move(row));
-    tensorboard_->flush();
-  }
-  while (next_log_ <= episodes) next_log_ += ctx_.cfg.train().log_every_episodes();
+  driver_.log(summary);
 }
 
 void LearnerService::maybe_checkpoint() {
   if (options_.run_dir.empty()) return;
   const int64_t episodes = total_episodes();
   const double period = ctx_.cfg.dds().checkpoint_period_s();
-  if (episodes >= next_checkpoint_ ||
-      (period > 0 && monotonic_seconds() - last_checkpoint_s_ >= period)) {
-    checkpoint();
-    while (next_checkpoint_ <= episodes) {
-      next_checkpoint_ += ctx_.cfg.train().checkpoint_every_episodes();
-    }
-  }
+  const bool due = driver_.take_checkpoint_due(episodes);
+  if (due || (period > 0 && monotonic_seconds() - last_checkpoint_s_ >= period)) checkpoint();
 }
 
 void LearnerService::checkpoint() {
   if (options_.run_dir.empty()) return;
   const BusyScope busy(status_);
-  proto::Checkpoint c;
-  c.set_format_version(1);
-  c.set_config_text(to_text(ctx_.cfg));
-  c.set_scenario(ctx_.cfg.scenario());
-  c.set_algorithm(ctx_.cfg.algorithm());
-  c.set_episodes(total_episodes());
-  c.set_env_steps(total_env_steps());
-  algorithm_->save(c.mutable_learner());
+  proto::Checkpoint c = driver_.checkpoint(total_episodes(), total_env_steps());
   for (const auto& [key, r] : workers_) {
     proto::WorkerProgress* w = c.add_worker_progress();
     w->set_worker_id(key.first);
@@ -357,9 +316,7 @@ void LearnerService::checkpoint() {
     w->set_episodes(r.episodes);
     w->set_env_steps(r.env_steps);
   }
-  make_dirs(checkpoint_dir(options_.run_dir));
-  write_checkpoint(checkpoint_path(options_.run_dir, c.episodes()), c);
-  prune_checkpoints(options_.run_dir, kKeepCheckpoints);
+  driver_.save_checkpoint(c);
   ++checkpoints_;
   last_checkpoint_s_ = monotonic_seconds();
 }
@@ -379,7 +336,7 @@ void LearnerService::publish_status() {
   s.policy_lag_max = c.lag.max;
   s.wait_fraction = c.active_s > 0 ? c.wait_s / c.active_s : 0.0;
   s.write_timeouts = requests_writer_.timeouts() + weights_writer_.timeouts();
-  const NonFiniteTotals nonfinite = algorithm_->nonfinite();
+  const NonFiniteTotals nonfinite = driver_.algorithm().nonfinite();
   s.nonfinite_losses = nonfinite.losses;
   s.nonfinite_gradients = nonfinite.gradients;
   s.nonfinite_weights = nonfinite.weights;
@@ -390,7 +347,8 @@ void LearnerService::publish_status() {
 }
 
 void LearnerService::write_system_scalars(const LearnerCounters& c) {
-  if (tensorboard_ == nullptr) return;
+  EventFileWriter* tensorboard = driver_.tensorboard();
+  if (tensorboard == nullptr) return;
   const double now = monotonic_seconds();
   const double dt = std::max(1e-9, now - (last_scalars_s_ > 0 ? last_scalars_s_ : start_s_));
   const double drops = static_cast<double>(drops_.total());
@@ -414,8 +372,8 @@ void LearnerService::write_system_scalars(const LearnerCounters& c) {
       {"system/write_timeouts",
        static_cast<double>(requests_writer_.timeouts() + weights_writer_.timeouts())},
   };
-  tensorboard_->add(c.env_steps, std::move(row));
-  tensorboard_->flush();
+  tensorboard->add(c.env_steps, std::move(row));
+  tensorboard->flush();
   last_scalars_s_ = now;
   last_scalars_steps_ = c.env_steps;
   last_scalars_updates_ = c.updates;
@@ -431,18 +389,15 @@ void LearnerService::run(const std::atomic<bool>& stop) {
   }
   checkpoint();
   publish_status();
-  if (tensorboard_ != nullptr) {
-    tensorboard_->close();
-    tensorboard_->check();  // a lost event stops the role with the file named, not exit 0
-  }
-  spdlog::info("learner: stopped after {} updates (weight version {})", algorithm_->updates(),
-               algorithm_->policy().version());
+  driver_.close_tensorboard();  // a lost event stops the role with the file named, not exit 0
+  spdlog::info("learner: stopped after {} updates (weight version {})",
+               driver_.algorithm().updates(), driver_.algorithm().policy().version());
 }
 
 LearnerCounters LearnerService::counters() const {
   LearnerCounters c;
-  c.updates = algorithm_->updates();
-  c.policy_version = algorithm_->policy().version();
+  c.updates = driver_.algorithm().updates();
+  c.policy_version = driver_.algorithm().policy().version();
   c.batches_received = batches_received_;
   c.batches_ignored = batches_ignored_;
   c.requests_sent = requests_sent_;

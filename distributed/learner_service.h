@@ -2,8 +2,8 @@
 // publishes the actors' weights with their version after every round, checkpoints (the
 // files of `cimarl train`, so `cimarl eval RUN_DIR` works) and resumes from the latest one.
 // Runs in its own process (`cimarl learner`) or beside the other roles in one (tests).
-// With train.eval_every_episodes it evaluates its current policy in-process as the trainer
-// does (learner/periodic_eval.h), on the episode count the workers report.
+// The algorithm, its schedules, files and resume are a TrainingDriver's
+// (driver/training_driver.h), as in `cimarl train`, on the episode count the workers report.
 #pragma once
 
 #include <atomic>
@@ -18,11 +18,9 @@
 
 #include "common/dds/endpoint.h"
 #include "common/dds/validation.h"
-#include "common/tensorboard/event_writer.h"
 #include "distributed/service_context.h"
+#include "driver/training_driver.h"
 #include "learner/algorithm.h"
-#include "learner/metrics_csv.h"
-#include "learner/periodic_eval.h"
 #include "learner/proto/checkpoint.pb.h"
 
 namespace cimarl {
@@ -68,7 +66,7 @@ class LearnerService {
   void publish_status();
 
   LearnerCounters counters() const;
-  const Algorithm& algorithm() const { return *algorithm_; }
+  const Algorithm& algorithm() const { return driver_.algorithm(); }
   // The rows of the batch received last (train.batch_size rows of the transition layout), as
   // the updates read them; null before the first batch.
   const float* latest_batch() const;
@@ -88,15 +86,13 @@ class LearnerService {
   void log_metrics();
   // The status counters as TensorBoard system/ scalars (tb/learner/), then a flush.
   void write_system_scalars(const LearnerCounters& c);
-  // The algorithm's metrics, then eval/* when evaluating during training.
-  std::vector<Metric> csv_columns() const;
   void maybe_checkpoint();
   int64_t total_episodes() const;
   int64_t total_env_steps() const;
 
   ServiceContext ctx_;
   LearnerServiceOptions options_;
-  std::unique_ptr<Algorithm> algorithm_;
+  TrainingDriver driver_;
   dds::Writer<cimarl_msg_SampleRequest> requests_writer_;
   dds::Reader<cimarl_msg_SampleBatch> batches_reader_;
   dds::Writer<cimarl_msg_PolicyWeights> weights_writer_;
@@ -124,10 +120,6 @@ class LearnerService {
   uint64_t resumed_version_ = 0;
   double first_round_s_ = -1, wait_s_ = 0;
   double start_s_ = 0, last_checkpoint_s_ = 0, last_status_s_ = 0;
-  int64_t next_log_ = 0, next_checkpoint_ = 0;
-  std::unique_ptr<PeriodicEval> periodic_eval_;
-  std::unique_ptr<MetricsCsv> csv_;
-  std::unique_ptr<EventFileWriter> tensorboard_;
   double last_scalars_s_ = 0;
   int64_t last_scalars_steps_ = 0, last_scalars_updates_ = 0;
   uint64_t replay_size_ = 0, replay_dropped_ = 0;  // from replay's latest Status

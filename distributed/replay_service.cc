@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <limits>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -39,6 +37,7 @@ ReplayService::ReplayService(const ServiceContext& ctx, const dds::Participant& 
       status_(ctx, participant, "replay", options_.instance_id),
       waitset_(participant),
       buffer_(ctx.layout, ctx.cfg.train().replay_capacity()),
+      limiter_(RateLimiter::from_config(ctx.cfg, ctx.episode_length, ctx.batches_per_round)),
       sample_rng_(Rng::derive(ctx.cfg.seed(), streams::kReplaySample)),
       sequences_(static_cast<size_t>(ctx.cfg.limits().max_tracked_workers())),
       pending_(static_cast<size_t>(ctx.cfg.limits().max_pending_requests()),
@@ -92,42 +91,12 @@ void ReplayService::snapshot() {
 }
 
 uint64_t ReplayService::batches_allowed() const {
-  const int64_t stored = buffer_.total_added();
-  const int64_t w = ctx_.warmup;
-  const float spi = ctx_.cfg.replay().samples_per_insert();
-  if (spi > 0) {
-    if (stored < w) return 0;
-    return static_cast<uint64_t>(
-        std::floor(static_cast<double>(spi) * (stored - w) / ctx_.cfg.train().batch_size()));
-  }
-  // The single-process schedule: a round at every multiple k of steps_per_update at which
-  // replay already holds the warm-up.
-  const int64_t spu = ctx_.cfg.train().steps_per_update();
-  const int64_t k_min = std::max<int64_t>(1, (w + spu - 1) / spu);
-  const int64_t k_max = stored / spu;
-  if (k_max < k_min) return 0;
-  return static_cast<uint64_t>(k_max - k_min + 1) * ctx_.batches_per_round;
+  return limiter_.batches_allowed(buffer_.total_added());
 }
 
 uint64_t ReplayService::compute_insert_budget() const {
-  const int max_rounds = ctx_.cfg.replay().max_unserved_rounds();
-  if (max_rounds == 0) return std::numeric_limits<uint32_t>::max();
-  const int64_t stored = buffer_.total_added();
-  const uint64_t limit_batches = batches_served_ + batches_credit_offset_ +
-                                 static_cast<uint64_t>(max_rounds) * ctx_.batches_per_round;
-  const float spi = ctx_.cfg.replay().samples_per_insert();
-  int64_t max_stored;
-  if (spi > 0) {
-    max_stored = static_cast<int64_t>(std::floor(
-                     ctx_.warmup + (limit_batches + 1.0) * ctx_.cfg.train().batch_size() / spi)) -
-                 1;
-  } else {
-    const int64_t spu = ctx_.cfg.train().steps_per_update();
-    const int64_t k_min = std::max<int64_t>(1, (ctx_.warmup + spu - 1) / spu);
-    const int64_t rounds = static_cast<int64_t>(limit_batches / ctx_.batches_per_round);
-    max_stored = (rounds + k_min) * spu - 1;
-  }
-  return max_stored > stored ? static_cast<uint64_t>(max_stored - stored) : 0;
+  return limiter_.insert_budget(buffer_.total_added(), batches_served_ + batches_credit_offset_,
+                                ctx_.cfg.replay().max_unserved_rounds());
 }
 
 void ReplayService::on_transitions(const cimarl_msg_TransitionBatch& msg) {

@@ -15,6 +15,7 @@
 #include "common/dds/validation.h"
 #include "common/random.h"
 #include "distributed/service_context.h"
+#include "replay/rate_limiter.h"
 #include "replay/replay_buffer.h"
 #include "replay/request_queue.h"
 
@@ -83,6 +84,7 @@ class ReplayService {
   StatusPublisher status_;
   ReaderWaitSet waitset_;
   ReplayBuffer buffer_;
+  RateLimiter limiter_;
   Rng sample_rng_;
   dds::DropCounter drops_{"replay"};
   dds::SequenceTracker sequences_;

@@ -11,6 +11,7 @@
 #include "common/dds/dds_log.h"
 #include "common/dds/error.h"
 #include "common/files.h"
+#include "replay/rate_limiter.h"
 #include "sim/env.h"
 
 namespace cimarl {
@@ -46,9 +47,7 @@ ServiceContext make_service_context(const config::ExperimentConfig& cfg) {
   ctx.episode_length = spec.episode_length;
   ctx.metric_names = spec.metric_names;
   ctx.batches_per_round = batches_per_round(cfg, ctx.layout) * cfg.train().updates_per_round();
-  ctx.warmup = cfg.train().warmup_transitions() >= 0
-                   ? cfg.train().warmup_transitions()
-                   : static_cast<int64_t>(cfg.train().batch_size()) * spec.episode_length;
+  ctx.warmup = RateLimiter::warmup_of(cfg.train(), spec.episode_length);
   return ctx;
 }
 

@@ -9,9 +9,9 @@ fail() { echo "FAIL: $1"; exit 1; }
 
 bash "$src/deploy/check-layers.sh" "$src" || fail "the repository breaks its layers (above)"
 
-# The layer directories' sources only, then two includes against the layers: the learner in
-# replay/, the DDS transport in learner/.
-for d in common nn sim replay actor learner distributed; do
+# The layer directories' sources only, then three includes against the layers: the learner
+# in replay/, the DDS transport in learner/, the driver in learner/.
+for d in common nn sim replay actor learner driver distributed; do
   (cd "$src" && find "$d" -type f \( -name '*.h' -o -name '*.cc' \) -print0 |
      xargs -0 cp --parents -t "$work")
 done
@@ -21,8 +21,9 @@ plant() {  # FILE INCLUDE: before the file's first project include; prints its l
   grep -n "^#include \"$2\"" "$work/$1" | head -1 | cut -d: -f1
 }
 line1=$(plant replay/replay_buffer.cc learner/algorithm.h)
-line2=$(plant learner/trainer.cc common/dds/participant.h)
-[[ -n $line1 && -n $line2 ]] || fail "includes not planted"
+line2=$(plant learner/evaluate.cc common/dds/participant.h)
+line3=$(plant learner/checkpoint.cc driver/training_driver.h)
+[[ -n $line1 && -n $line2 && -n $line3 ]] || fail "includes not planted"
 set +e
 out=$(bash "$src/deploy/check-layers.sh" "$work" 2>&1)
 rc=$?
@@ -30,7 +31,9 @@ set -e
 [[ $rc -eq 1 ]] || fail "planted includes exit $rc, not 1: $out"
 grep -qx "replay/replay_buffer.cc:$line1: replay may not include learner/" <<<"$out" ||
   fail "the learner in replay/ is not named: $out"
-grep -qx "learner/trainer.cc:$line2: learner may not include common/dds/" <<<"$out" ||
+grep -qx "learner/evaluate.cc:$line2: learner may not include common/dds/" <<<"$out" ||
   fail "the DDS transport in learner/ is not named: $out"
-[[ $(grep -c 'may not include' <<<"$out") -eq 2 ]] || fail "more than the planted ones: $out"
+grep -qx "learner/checkpoint.cc:$line3: learner may not include driver/" <<<"$out" ||
+  fail "the driver in learner/ is not named: $out"
+[[ $(grep -c 'may not include' <<<"$out") -eq 3 ]] || fail "more than the planted ones: $out"
 echo "PASS"

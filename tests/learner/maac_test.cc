@@ -11,8 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "driver/trainer.h"
 #include "learner/evaluate.h"
-#include "learner/trainer.h"
 #include "nn/functions.h"
 #include "tests/support/transition_rows.h"
 

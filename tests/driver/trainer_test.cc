@@ -1,4 +1,4 @@
-#include "learner/trainer.h"
+#include "driver/trainer.h"
 
 #include <unistd.h>
 

@@ -14,8 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include "driver/trainer.h"
 #include "learner/checkpoint.h"
-#include "learner/trainer.h"
 #include "tests/support/varied_length_env.h"
 
 namespace cimarl {

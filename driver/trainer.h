@@ -1,6 +1,7 @@
-// Single-process training: a RolloutWorker feeding a ReplayBuffer feeding an Algorithm,
-// on the schedule of ALGORITHMS.md (one update round per steps_per_update env steps after
-// warm-up), with metrics to CSV and TensorBoard (tb/train/), checkpoints and exact resume.
+// Single-process training: a RolloutWorker feeding a ReplayBuffer feeding the algorithm of a
+// TrainingDriver (driver/training_driver.h: the schedule of ALGORITHMS.md, one update round
+// per steps_per_update env steps after warm-up, by replay/rate_limiter.h; metrics to CSV and
+// TensorBoard tb/train/, checkpoints), with exact resume.
 #pragma once
 
 #include <atomic>
@@ -12,10 +13,9 @@
 
 #include "actor/rollout.h"
 #include "common/proto/config.pb.h"
-#include "common/tensorboard/event_writer.h"
+#include "driver/training_driver.h"
 #include "learner/algorithm.h"
 #include "learner/metrics_csv.h"
-#include "learner/periodic_eval.h"
 #include "learner/proto/checkpoint.pb.h"
 #include "replay/replay_buffer.h"
 
@@ -50,7 +50,7 @@ class Trainer {
   // stepping the envs; the worker takes the new policy (tests of resume mid-episode).
   void update_round();
 
-  const Algorithm& algorithm() const { return *algorithm_; }
+  const Algorithm& algorithm() const { return driver_->algorithm(); }
   const ReplayBuffer& replay() const { return *replay_; }
   int64_t episodes() const { return episodes_; }
   int64_t env_steps() const { return env_steps_; }
@@ -66,23 +66,20 @@ class Trainer {
   void init(const config::ExperimentConfig& cfg);
   void step_once();
   void maybe_update();
-  void log_metrics(bool force);
-  // The same row as TensorBoard scalars (tb/train/), with the throughput since the last.
-  void write_tensorboard_row(const EpisodeSummary& s);
-  // The CSV's algorithm columns: the algorithm's metrics, then eval/* when evaluating.
-  std::vector<Metric> csv_columns() const;
+  // The CSV line (and TensorBoard row, with the throughput since the last) of the episodes
+  // since the last line.
+  void log_metrics();
+  // system/ scalars of the TensorBoard row of `s`: the throughput since the last row.
+  std::vector<Scalar> system_scalars(const EpisodeSummary& s);
   void print_progress(bool final_line);
 
   config::ExperimentConfig cfg_;
   TrainerOptions opt_;
   std::unique_ptr<RolloutWorker> worker_;
   std::unique_ptr<ReplayBuffer> replay_;
-  std::unique_ptr<Algorithm> algorithm_;
+  std::unique_ptr<TrainingDriver> driver_;
   Rng sample_rng_;
-  int64_t warmup_ = 0;
   int64_t episodes_ = 0, env_steps_ = 0, steps_since_update_ = 0;
-  int64_t next_log_ = 0, next_checkpoint_ = 0;
-  std::unique_ptr<PeriodicEval> periodic_eval_;  // train.eval_every_episodes
   std::vector<float> rows_;
   std::vector<std::vector<float>> batches_;
   std::vector<const float*> batch_ptrs_;
@@ -94,8 +91,6 @@ class Trainer {
   int64_t logged_episodes_ = 0;
   double recent_return_ = 0, recent_metric_ = 0;
   int progress_metric_ = -1;  // index in the scenario's metric names; -1: none
-  std::unique_ptr<MetricsCsv> csv_;
-  std::unique_ptr<EventFileWriter> tensorboard_;  // <run>/tb/train/
   double last_row_s_ = 0;
   int64_t last_row_steps_ = 0, last_row_updates_ = 0;
   std::chrono::steady_clock::time_point start_, last_progress_;

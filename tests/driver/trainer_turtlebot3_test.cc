@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "driver/trainer.h"
 #include "learner/checkpoint.h"
-#include "learner/trainer.h"
 
 namespace cimarl {
 namespace {
