@@ -181,8 +181,7 @@ void LearnerService::on_status(const cimarl_msg_Status& msg) {
   if (!accept_status(ctx_, msg, drops_)) return;
   if (std::string(msg.role) == "replay") {
     replay_size_ = msg.replay_size;
-    replay_dropped_ = msg.dropped_malformed + msg.dropped_foreign + msg.dropped_over_limit +
-                      msg.dropped_not_replay;
+    replay_dropped_ = total_drops(msg);
     return;
   }
   if (std::string(msg.role) != "worker") return;
@@ -330,7 +329,6 @@ void LearnerService::publish_status() {
   s.env_steps = static_cast<uint64_t>(c.env_steps);
   s.samples_served = c.batches_received * static_cast<uint64_t>(ctx_.cfg.train().batch_size());
   s.queue_depth = ready_count_;
-  s.policy_lag = c.lag.p50;
   s.policy_lag_p50 = c.lag.p50;
   s.policy_lag_p90 = c.lag.p90;
   s.policy_lag_max = c.lag.max;

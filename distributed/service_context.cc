@@ -43,7 +43,7 @@ ServiceContext make_service_context(const config::ExperimentConfig& cfg) {
                                               static_cast<uint32_t>(spec.obs_dim),
                                               static_cast<uint32_t>(spec.act_dim), cfg.algorithm()};
   ctx.experiment_text = dds::describe_experiment(ctx.experiment);
-  ctx.identity = dds::RunIdentity{cfg.dds().run_id(), dds::experiment_fingerprint(ctx.experiment)};
+  ctx.identity = dds::make_run_identity(cfg.dds().run_id(), ctx.experiment);
   ctx.episode_length = spec.episode_length;
   ctx.metric_names = spec.metric_names;
   ctx.batches_per_round = batches_per_round(cfg, ctx.layout) * cfg.train().updates_per_round();
@@ -97,9 +97,13 @@ bool accept_status(const ServiceContext& ctx, const cimarl_msg_Status& msg,
 }
 
 void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status) {
-  status.dropped_foreign = drops.foreign();
-  status.dropped_malformed = drops.malformed();
   for (const StatusDropField& f : kStatusDropFields) status.*f.count = drops.count_of(f.reason);
+}
+
+uint64_t total_drops(const cimarl_msg_Status& status) {
+  uint64_t n = 0;
+  for (const StatusDropField& f : kStatusDropFields) n += status.*f.count;
+  return n;
 }
 
 StatusPublisher::StatusPublisher(const ServiceContext& ctx, const dds::Participant& participant,

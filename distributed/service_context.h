@@ -67,12 +67,15 @@ inline constexpr StatusDropField kStatusDropFields[] = {
     {dds::DropReason::kOutOfRange, &cimarl_msg_Status::dropped_out_of_range},
     {dds::DropReason::kOverLimit, &cimarl_msg_Status::dropped_over_limit},
     {dds::DropReason::kNotReplay, &cimarl_msg_Status::dropped_not_replay},
+    {dds::DropReason::kOlderWire, &cimarl_msg_Status::dropped_older_wire},
 };
 static_assert(std::size(kStatusDropFields) + 1 == dds::kDropReasonCount,
               "every drop reason but kNone has its Status field");
 
 // Copies the counts of `drops` into the drop fields of a Status.
 void fill_drops(const dds::DropCounter& drops, cimarl_msg_Status& status);
+// Every drop a Status counts: the sum of its drop fields.
+uint64_t total_drops(const cimarl_msg_Status& status);
 
 // One role's Status heartbeat (topic cimarl/status, keyed by role and instance id).
 class StatusPublisher {

@@ -33,12 +33,15 @@ const char* drop_reason_name(DropReason reason) {
       return "over_limit";
     case DropReason::kNotReplay:
       return "not_replay";
+    case DropReason::kOlderWire:
+      return "older_wire";
   }
   return "unknown";
 }
 
 bool is_foreign(DropReason reason) {
-  return reason == DropReason::kForeignRun || reason == DropReason::kFingerprintMismatch;
+  return reason == DropReason::kForeignRun || reason == DropReason::kFingerprintMismatch ||
+         reason == DropReason::kOlderWire;
 }
 
 bool is_refusal(DropReason reason) {
@@ -49,6 +52,7 @@ std::string describe_experiment(const ExperimentDescription& e) {
   std::ostringstream s;
   s << "scenario=" << e.scenario << " agents=" << e.n_agents << " obs_dim=" << e.obs_dim
     << " act_dim=" << e.act_dim << " algorithm=" << e.algorithm;
+  if (e.wire_version >= 2) s << " wire=" << e.wire_version;
   return s.str();
 }
 
@@ -59,6 +63,13 @@ uint64_t experiment_fingerprint(const ExperimentDescription& experiment) {
     hash *= 0x100000001b3ull;
   }
   return hash;
+}
+
+RunIdentity make_run_identity(const std::string& run_id, const ExperimentDescription& experiment) {
+  ExperimentDescription older = experiment;
+  older.wire_version = experiment.wire_version - 1;
+  return RunIdentity{run_id, experiment_fingerprint(experiment),
+                     older.wire_version >= 1 ? experiment_fingerprint(older) : 0};
 }
 
 bool all_finite(const float* data, size_t n) {
@@ -74,7 +85,11 @@ bool all_finite(const float* data, size_t n) {
 
 DropReason check_identity(const char* run_id, uint64_t fingerprint, const RunIdentity& self) {
   if (run_id == nullptr || self.run_id != run_id) return DropReason::kForeignRun;
-  if (fingerprint != self.fingerprint) return DropReason::kFingerprintMismatch;
+  if (fingerprint != self.fingerprint) {
+    return self.older_wire_fingerprint != 0 && fingerprint == self.older_wire_fingerprint
+               ? DropReason::kOlderWire
+               : DropReason::kFingerprintMismatch;
+  }
   return DropReason::kNone;
 }
 
@@ -244,11 +259,8 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint3
                              msg.samples_served,
                              msg.updates,
                              msg.policy_version,
-                             msg.policy_lag,
                              msg.queue_depth,
                              msg.write_timeouts,
-                             msg.dropped_malformed,
-                             msg.dropped_foreign,
                              msg.dropped_foreign_run,
                              msg.dropped_fingerprint_mismatch,
                              msg.dropped_bad_size,
@@ -261,7 +273,8 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint3
                              msg.policy_lag_max,
                              msg.dropped_out_of_range,
                              msg.dropped_over_limit,
-                             msg.dropped_not_replay};
+                             msg.dropped_not_replay,
+                             msg.dropped_older_wire};
   for (const uint64_t c : counts) {
     if (c >= kMaxCount) return DropReason::kOutOfRange;
   }
@@ -272,13 +285,19 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint3
 void DropCounter::count(DropReason reason, const std::string& detail) {
   if (reason == DropReason::kNone) return;
   if (counts_[static_cast<size_t>(reason)]++ == 0) {
-    spdlog::warn("{}: dropping messages: {} ({}); further drops for this reason are counted only",
-                 owner_, drop_reason_name(reason), detail);
+    spdlog::warn("{}: dropping messages: {} ({}){}; further drops for this reason are counted only",
+                 owner_, drop_reason_name(reason), detail,
+                 reason == DropReason::kOlderWire
+                     ? ": a peer of an older build (wire version " +
+                           std::to_string(kWireVersion - 1) + ", this build's is " +
+                           std::to_string(kWireVersion) + "): update it"
+                     : std::string());
   }
 }
 
 uint64_t DropCounter::foreign() const {
-  return count_of(DropReason::kForeignRun) + count_of(DropReason::kFingerprintMismatch);
+  return count_of(DropReason::kForeignRun) + count_of(DropReason::kFingerprintMismatch) +
+         count_of(DropReason::kOlderWire);
 }
 
 uint64_t DropCounter::malformed() const {

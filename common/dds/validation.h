@@ -27,8 +27,15 @@ enum class DropReason {
                          // terminal flag other than 0 or 1, a request larger than the limits
   kOverLimit,            // would grow a bounded table or queue past its limit (config limits.*)
   kNotReplay,            // an insert budget from a Status that is not the replay's (worker)
+  kOlderWire,            // same run and experiment, from a build of the previous wire version
 };
-constexpr size_t kDropReasonCount = 9;
+constexpr size_t kDropReasonCount = 10;
+
+// The version of the wire types (idl/cimarl.idl), hashed into every fingerprint from 2 on,
+// so that peers of another version never take each other's messages. 1: builds before
+// issue 20 (Status with dropped_malformed, dropped_foreign and policy_lag, no wire field in
+// the fingerprint); 2: those fields gone, dropped_older_wire added.
+inline constexpr uint32_t kWireVersion = 2;
 
 // Limits of one SampleRequest (the learner asks for prefetch_batches rounds of one batch per
 // agent, batch_size transitions each; these are far above any config and bound the work one
@@ -43,8 +50,8 @@ constexpr float kActionRangeSlack = 1e-3f;
 constexpr uint64_t kMaxCount = uint64_t{1} << 48;
 
 const char* drop_reason_name(DropReason reason);  // "foreign_run", "bad_size", ...
-// foreign_run and fingerprint_mismatch count as "foreign"; over_limit and not_replay as
-// "refused" (well-formed, but not taken); the rest as "malformed".
+// foreign_run, fingerprint_mismatch and older_wire count as "foreign"; over_limit and
+// not_replay as "refused" (well-formed, but not taken); the rest as "malformed".
 bool is_foreign(DropReason reason);
 bool is_refusal(DropReason reason);
 
@@ -52,6 +59,9 @@ bool is_refusal(DropReason reason);
 struct RunIdentity {
   std::string run_id;
   uint64_t fingerprint = 0;
+  // The fingerprint a build of the previous wire version sends for the same experiment
+  // (refused as older_wire); 0: none.
+  uint64_t older_wire_fingerprint = 0;
 };
 
 // Describes and hashes an experiment (FNV-1a 64 of describe_experiment's text, so equal on
@@ -62,9 +72,13 @@ struct ExperimentDescription {
   uint32_t obs_dim = 0;
   uint32_t act_dim = 0;
   std::string algorithm;
+  uint32_t wire_version = kWireVersion;  // " wire=N" in the text from 2 on (1 had none)
 };
 std::string describe_experiment(const ExperimentDescription& experiment);
 uint64_t experiment_fingerprint(const ExperimentDescription& experiment);
+// The identity of a run of `experiment`: its fingerprint, and that of the previous wire
+// version to refuse by name.
+RunIdentity make_run_identity(const std::string& run_id, const ExperimentDescription& experiment);
 
 // True if no float is NaN or infinite.
 bool all_finite(const float* data, size_t n);
@@ -114,8 +128,8 @@ class DropCounter {
   // Counts `reason` (kNone is ignored); `detail` (topic, sender) goes into the one log line.
   void count(DropReason reason, const std::string& detail);
   uint64_t count_of(DropReason reason) const { return counts_[static_cast<size_t>(reason)]; }
-  uint64_t foreign() const;    // for Status.dropped_foreign
-  uint64_t malformed() const;  // for Status.dropped_malformed
+  uint64_t foreign() const;    // foreign_run + fingerprint_mismatch + older_wire
+  uint64_t malformed() const;  // bad_size + non_finite + bad_checksum + out_of_range
   uint64_t refused() const;    // over_limit + not_replay
   uint64_t total() const;      // every reason
 

@@ -291,6 +291,50 @@ TEST(DdsValidation, FingerprintDependsOnEveryField) {
   EXPECT_NE(f, experiment_fingerprint(changed));
 }
 
+// Builds of the previous wire version (issue 20: Status without dropped_malformed,
+// dropped_foreign and policy_lag) hash the experiment without a wire field; their messages
+// are refused as older_wire, named apart from another experiment's.
+TEST(DdsValidation, APeerOfThePreviousWireVersionIsRefusedByName) {
+  const ExperimentDescription now{"simple_spread", 3, 18, 5, "maddpg"};
+  EXPECT_EQ(now.wire_version, kWireVersion);
+  EXPECT_EQ(kWireVersion, 2u);
+  EXPECT_EQ(describe_experiment(now),
+            "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg wire=2");
+  ExperimentDescription older = now;
+  older.wire_version = 1;
+  // What builds of wire version 1 hash (their text had no wire field).
+  EXPECT_EQ(describe_experiment(older),
+            "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg");
+  const RunIdentity self = make_run_identity("run-a", now);
+  EXPECT_EQ(self.fingerprint, experiment_fingerprint(now));
+  EXPECT_EQ(self.older_wire_fingerprint, experiment_fingerprint(older));
+  EXPECT_NE(self.fingerprint, self.older_wire_fingerprint);
+
+  std::string run_id = "run-a", role = "worker", experiment = describe_experiment(older);
+  cimarl_msg_Status st{};
+  st.run_id = run_id.data();
+  st.role = role.data();
+  st.experiment = experiment.data();
+  st.fingerprint = self.fingerprint;
+  EXPECT_EQ(validate(st, self, 0), DropReason::kNone);
+  st.fingerprint = self.older_wire_fingerprint;
+  EXPECT_EQ(validate(st, self, 0), DropReason::kOlderWire);
+  ExperimentDescription other = older;
+  other.algorithm = "ddpg";  // another experiment of the older build: not named older_wire
+  st.fingerprint = experiment_fingerprint(other);
+  EXPECT_EQ(validate(st, self, 0), DropReason::kFingerprintMismatch);
+  EXPECT_EQ(check_identity("run-a", self.older_wire_fingerprint, self), DropReason::kOlderWire);
+  // Without an older fingerprint (0) nothing is taken for one.
+  EXPECT_EQ(check_identity("run-a", 0, RunIdentity{"run-a", 77}), DropReason::kFingerprintMismatch);
+
+  EXPECT_STREQ(drop_reason_name(DropReason::kOlderWire), "older_wire");
+  EXPECT_TRUE(is_foreign(DropReason::kOlderWire));
+  DropCounter drops("replay");
+  drops.count(DropReason::kOlderWire, "topic cimarl/transitions, worker 0");
+  EXPECT_EQ(drops.foreign(), 1u);
+  EXPECT_EQ(drops.total(), 1u);
+}
+
 TEST(DdsValidation, StatusEpisodeMetricsChecked) {
   std::string run_id = "run-a", role = "worker", experiment = "scenario=x";
   cimarl_msg_Status st{};

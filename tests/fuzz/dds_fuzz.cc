@@ -75,7 +75,7 @@ const FuzzExperiment& fuzz_experiment() {
   static const FuzzExperiment e = [] {
     FuzzExperiment x;
     const dds::ExperimentDescription d{"simple_spread", 3, 18, 5, "maddpg"};
-    x.identity = {"fuzz-run", dds::experiment_fingerprint(d)};
+    x.identity = dds::make_run_identity("fuzz-run", d);
     x.layout = {3, 18, 5};
     x.batch_size = 4;
     x.num_params = 64;
@@ -141,10 +141,9 @@ void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_Status>& out) {
   m.instance_id = in.u64();
   m.process_id = in.get<int32_t>();
   m.timestamp_ns = in.get<int64_t>();
-  for (uint64_t* c :
-       {&m.env_steps, &m.episodes, &m.transitions_published, &m.transitions_stored,
-        &m.transition_gaps, &m.samples_served, &m.updates, &m.policy_version, &m.policy_lag,
-        &m.queue_depth, &m.write_timeouts, &m.dropped_malformed, &m.dropped_foreign}) {
+  for (uint64_t* c : {&m.env_steps, &m.episodes, &m.transitions_published, &m.transitions_stored,
+                      &m.transition_gaps, &m.samples_served, &m.updates, &m.policy_version,
+                      &m.queue_depth, &m.write_timeouts}) {
     *c = in.u64();
   }
   m.episode_return = in.f64();
@@ -158,6 +157,7 @@ void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_Status>& out) {
   m.dropped_out_of_range = in.u64();
   m.dropped_over_limit = in.u64();
   m.dropped_not_replay = in.u64();
+  m.dropped_older_wire = in.u64();
 }
 
 std::string encode_fields(const cimarl_msg_TransitionBatch& m, uint8_t flags) {
@@ -202,9 +202,9 @@ std::string encode_fields(const cimarl_msg_Status& m, uint8_t flags) {
   write_identity(w, flags, m.run_id, m.fingerprint);
   if ((flags & kNullStrings) == 0) w.string(m.experiment).string(m.role);
   w.u64(m.instance_id).put<int32_t>(m.process_id).put<int64_t>(m.timestamp_ns);
-  for (uint64_t c : {m.env_steps, m.episodes, m.transitions_published, m.transitions_stored,
-                     m.transition_gaps, m.samples_served, m.updates, m.policy_version, m.policy_lag,
-                     m.queue_depth, m.write_timeouts, m.dropped_malformed, m.dropped_foreign}) {
+  for (uint64_t c :
+       {m.env_steps, m.episodes, m.transitions_published, m.transitions_stored, m.transition_gaps,
+        m.samples_served, m.updates, m.policy_version, m.queue_depth, m.write_timeouts}) {
     w.u64(c);
   }
   w.f64(m.episode_return);
@@ -215,7 +215,7 @@ std::string encode_fields(const cimarl_msg_Status& m, uint8_t flags) {
     w.u64(c);
   }
   w.f64(m.wait_fraction).u64(m.dropped_out_of_range).u64(m.dropped_over_limit);
-  w.u64(m.dropped_not_replay);
+  w.u64(m.dropped_not_replay).u64(m.dropped_older_wire);
   return w.bytes();
 }
 

@@ -126,7 +126,7 @@ void message_seeds() {
   }
   {
     std::string experiment =
-        "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg";
+        "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg wire=2";
     std::string role = "worker";
     const std::vector<double> metrics = {1.5, 0.25};
     cimarl_msg_Status m{};

@@ -488,7 +488,7 @@ TEST(SystemRogueFlood, LaunchCountsRefusalsInStatusJsonl) {
   EXPECT_EQ(last["dropped"]["over_limit"].get<int64_t>(), 11) << last;
   EXPECT_EQ(last["dropped"]["not_replay"].get<int64_t>(), 4) << last;
   for (const char* reason : {"foreign_run", "fingerprint_mismatch", "bad_size", "non_finite",
-                             "bad_checksum", "out_of_range"}) {
+                             "bad_checksum", "out_of_range", "older_wire"}) {
     EXPECT_EQ(last["dropped"][reason].get<int64_t>(), 0) << reason;
   }
 }

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -223,6 +225,73 @@ TEST(SystemRogue, MalformedAndForeignMessagesAreDroppedAndCounted) {
   EXPECT_GT(learner.counters().policy_version, version_before);
   const auto& params = learner.algorithm().policy().block();
   for (const float p : params) ASSERT_TRUE(std::isfinite(p));
+}
+
+// A peer of an older build (wire version 1: its fingerprint hashes the experiment without
+// the wire field) sends well-formed transitions and a sample request: replay refuses them as
+// older_wire, stores none of its rows and says so in its Status (dropped_older_wire), while
+// the same messages with this build's fingerprint are taken.
+TEST(SystemRogue, APeerOfAnOlderBuildIsRefusedByName) {
+  config::ExperimentConfig cfg;
+  cfg.set_algorithm("maddpg");
+  cfg.set_scenario("simple_spread");
+  cfg.mutable_dds()->set_run_id(test_run_id("older_wire"));
+  const ServiceContext ctx = make_service_context(cfg);
+  ASSERT_NE(ctx.identity.older_wire_fingerprint, 0u);
+  dds::ParticipantOptions po;
+  po.domain_id = test_domain(15);
+  po.max_participants = 8;
+  dds::Participant participant(po);
+  dds::Participant older_participant(po);
+  ReplayService replay(ctx, participant, {});
+  Rogue older(older_participant);
+  dds::Reader<cimarl_msg_Status> status(older_participant);
+  const auto second = std::chrono::seconds(1);
+  ASSERT_TRUE(older.transitions.wait_for_readers(1, second));
+  ASSERT_TRUE(older.requests.wait_for_readers(1, second));
+
+  const std::vector<float> rows = rows_for(Fault::kBadChecksum, ctx, 10);  // well-formed rows
+  auto send = [&](uint64_t fingerprint, uint64_t sequence) {
+    cimarl_msg_TransitionBatch t{};
+    t.run_id = const_cast<char*>(ctx.identity.run_id.c_str());
+    t.fingerprint = fingerprint;
+    t.worker_id = 7;
+    t.sequence_number = sequence;
+    t.transitions = block_for(Fault::kBadChecksum, ctx, rows);
+    ASSERT_EQ(older.transitions.write(t), dds::WriteResult::kWritten);
+  };
+  send(ctx.identity.older_wire_fingerprint, 0);
+  cimarl_msg_SampleRequest q{};
+  q.run_id = const_cast<char*>(ctx.identity.run_id.c_str());
+  q.fingerprint = ctx.identity.older_wire_fingerprint;
+  q.request_id = 1;
+  q.batch_size = 64;
+  q.n_batches = 1;
+  ASSERT_EQ(older.requests.write(q), dds::WriteResult::kWritten);
+  send(ctx.identity.fingerprint, 0);  // this build's: taken
+
+  const double deadline = monotonic_seconds() + 10;
+  while ((replay.drops().count_of(DropReason::kOlderWire) < 2 ||
+          replay.counters().transitions_stored < 10) &&
+         monotonic_seconds() < deadline) {
+    replay.poll(std::chrono::milliseconds(5));
+  }
+  replay.poll(std::chrono::milliseconds(50));  // nothing more arrives: the counts stay exact
+  EXPECT_EQ(replay.drops().count_of(DropReason::kOlderWire), 2u);
+  EXPECT_EQ(replay.drops().total(), 2u);
+  EXPECT_EQ(replay.counters().transitions_stored, 10u);
+  EXPECT_EQ(replay.counters().requests, 0u);
+
+  uint64_t reported = 0;
+  const double status_deadline = monotonic_seconds() + 10;
+  while (reported == 0 && monotonic_seconds() < status_deadline) {
+    replay.publish_status();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    status.take([&](const cimarl_msg_Status& m) {
+      if (std::string(m.role) == "replay") reported = m.dropped_older_wire;
+    });
+  }
+  EXPECT_EQ(reported, 2u);
 }
 
 }  // namespace
