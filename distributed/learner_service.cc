@@ -11,7 +11,6 @@
 
 #include "common/config.h"
 #include "common/files.h"
-#include "common/tensorboard/tags.h"
 #include "learner/checkpoint.h"
 
 namespace cimarl {

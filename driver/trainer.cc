@@ -10,7 +10,6 @@
 #include "common/config.h"
 #include "common/files.h"
 #include "common/random_streams.h"
-#include "learner/checkpoint.h"
 #include "learner/state_io.h"
 
 namespace cimarl {
