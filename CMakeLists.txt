@@ -91,6 +91,7 @@ add_subdirectory(replay)
 add_subdirectory(actor)
 add_subdirectory(idl)
 add_subdirectory(distributed)
+add_subdirectory(ros2)
 add_subdirectory(cli)
 
 if(CIMARL_BUILD_TESTS)

@@ -8,9 +8,10 @@
 #   actor             + nn, sim, replay
 #   learner           + actor
 #   distributed       + learner, common/dds, idl
+#   ros2              + learner, common/dds, idl (beside distributed/: ROS 2 robots)
 #   cli, tests, bench anything
 #
-# So only distributed/ (and cli/) touch DDS.
+# So only distributed/, ros2/ (and cli/) touch DDS.
 #
 # Usage: deploy/check-layers.sh [ROOT]   (default: the repository this script is in)
 # Prints every include that goes the wrong way as FILE:LINE: DIR may not include PREFIX/,
@@ -18,7 +19,7 @@
 set -euo pipefail
 
 if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then
-  sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
   exit 0
 fi
 root="${1:-$(cd "$(dirname "$0")/.." && pwd)}"
@@ -34,6 +35,7 @@ declare -A allowed=(
   [actor]="common nn sim replay actor"
   [learner]="common nn sim replay actor learner"
   [distributed]="common common/dds idl nn sim replay actor learner distributed"
+  [ros2]="common common/dds idl nn sim replay actor learner ros2"
 )
 
 bad=0

@@ -25,7 +25,24 @@ packages=(
   clang-14 libclang-rt-14-dev libfuzzer-14-dev  # fuzz build: ASan, UBSan, libFuzzer (bench/fuzz.sh)
 )
 
+# npm packages of the ROS 2 tests (tests/ros2/js/package.json, package-lock.json: fixed
+# versions): independent readers of ROS 2 CDR and MCAP, installed into tests/ros2/js/node_modules.
+ros2_js_dir="$(cd "$(dirname "$0")/.." && pwd)/tests/ros2/js"
+install_ros2_js() {
+  local stamp="$ros2_js_dir/node_modules/.package-lock.json"
+  if [ -f "$stamp" ] && [ "$stamp" -nt "$ros2_js_dir/package-lock.json" ]; then
+    echo "install-deps: npm packages of tests/ros2/js present"
+    return 0
+  fi
+  echo "install-deps: npm ci in tests/ros2/js"
+  (cd "$ros2_js_dir" && npm ci --ignore-scripts --no-audit --no-fund --loglevel=error)
+}
+
 missing=()
+# Node.js and npm (the ROS 2 tests' independent codecs): any installed node >= 18 will do.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
@@ -34,6 +51,7 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
+  install_ros2_js
   exit 0
 fi
 
@@ -43,4 +61,5 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+install_ros2_js
 echo "install-deps: done"

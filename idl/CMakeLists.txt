@@ -4,3 +4,4 @@ idlc_generate(TARGET cimarl_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/cimarl.idl
               WARNINGS no-implicit-extensibility)
 # Included as "idl/cimarl.h".
 target_include_directories(cimarl_idl INTERFACE ${PROJECT_BINARY_DIR})
+add_subdirectory(ros2)

@@ -11,7 +11,7 @@ bash "$src/deploy/check-layers.sh" "$src" || fail "the repository breaks its lay
 
 # The layer directories' sources only, then two includes against the layers: the learner in
 # replay/, the DDS transport in learner/.
-for d in common nn sim replay actor learner distributed; do
+for d in common nn sim replay actor learner distributed ros2; do
   (cd "$src" && find "$d" -type f \( -name '*.h' -o -name '*.cc' \) -print0 |
      xargs -0 cp --parents -t "$work")
 done
@@ -22,7 +22,8 @@ plant() {  # FILE INCLUDE: before the file's first project include; prints its l
 }
 line1=$(plant replay/replay_buffer.cc learner/algorithm.h)
 line2=$(plant learner/trainer.cc common/dds/participant.h)
-[[ -n $line1 && -n $line2 ]] || fail "includes not planted"
+line3=$(plant ros2/topics.cc distributed/service_context.h)  # ros2/ is beside distributed/
+[[ -n $line1 && -n $line2 && -n $line3 ]] || fail "includes not planted"
 set +e
 out=$(bash "$src/deploy/check-layers.sh" "$work" 2>&1)
 rc=$?
@@ -32,5 +33,7 @@ grep -qx "replay/replay_buffer.cc:$line1: replay may not include learner/" <<<"$
   fail "the learner in replay/ is not named: $out"
 grep -qx "learner/trainer.cc:$line2: learner may not include common/dds/" <<<"$out" ||
   fail "the DDS transport in learner/ is not named: $out"
-[[ $(grep -c 'may not include' <<<"$out") -eq 2 ]] || fail "more than the planted ones: $out"
+grep -qx "ros2/topics.cc:$line3: ros2 may not include distributed/" <<<"$out" ||
+  fail "distributed/ in ros2/ is not named: $out"
+[[ $(grep -c 'may not include' <<<"$out") -eq 3 ]] || fail "more than the planted ones: $out"
 echo "PASS"

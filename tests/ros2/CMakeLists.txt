@@ -1,0 +1,5 @@
+# tests/ros2: the ROS 2 layer (ros2/). The layout tests run Node.js with the npm packages of
+# tests/ros2/js (deploy/install-deps.sh installs them).
+cimarl_test(ros2_wire_test SOURCES wire_test.cc qos_test.cc
+            LIBS cimarl_ros2 nlohmann_json::nlohmann_json)
+target_include_directories(ros2_wire_test PRIVATE ${PROJECT_SOURCE_DIR})
