@@ -64,7 +64,8 @@ void TopicWriterBase::write_untyped(const void* sample) {
 
 uint32_t TopicWriterBase::matched_readers() const {
   dds_publication_matched_status_t st;
-  check_return(dds_get_publication_matched_status(writer_, &st), "matched readers of " + topic_name_);
+  check_return(dds_get_publication_matched_status(writer_, &st),
+               "matched readers of " + topic_name_);
   return st.current_count;
 }
 

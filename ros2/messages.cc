@@ -11,8 +11,7 @@ void split(const std::string& ros_name, std::string* pkg, std::string* name) {
   const size_t a = ros_name.find("/msg/");
   if (a == std::string::npos || a == 0 || a + 5 >= ros_name.size() ||
       ros_name.find('/', a + 5) != std::string::npos) {
-    throw std::invalid_argument("ROS 2 message name '" + ros_name +
-                                "': expected package/msg/Name");
+    throw std::invalid_argument("ROS 2 message name '" + ros_name + "': expected package/msg/Name");
   }
   *pkg = ros_name.substr(0, a);
   *name = ros_name.substr(a + 5);

@@ -15,10 +15,10 @@ namespace cimarl::ros2 {
 template <class T>
 struct MessageTraits;
 
-#define CIMARL_ROS2_MESSAGE(pkg, name)                                                    \
-  template <>                                                                             \
-  struct MessageTraits<pkg##_msg_dds__##name##_> {                                        \
-    static constexpr const char* kRosName = #pkg "/msg/" #name;                           \
+#define CIMARL_ROS2_MESSAGE(pkg, name)                                                           \
+  template <>                                                                                    \
+  struct MessageTraits<pkg##_msg_dds__##name##_> {                                               \
+    static constexpr const char* kRosName = #pkg "/msg/" #name;                                  \
     static const dds_topic_descriptor_t* descriptor() { return &pkg##_msg_dds__##name##__desc; } \
   };
 

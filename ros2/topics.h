@@ -2,17 +2,16 @@
 //
 // Topic /<ns>/<name> is the DDS topic "rt/<ns>/<name>" (rmw's "rt" prefix for topics).
 //
-// | topic (per robot namespace) | type                                | QoS (profile)              |
+// | topic (per robot namespace) | type                                | QoS (profile) |
 // |-----------------------------|-------------------------------------|----------------------------|
-// | scan                        | sensor_msgs/LaserScan               | sensor data: BEST_EFFORT,  |
-// |                             |                                     | KEEP_LAST 5, VOLATILE      |
-// | odom                        | nav_msgs/Odometry                   | default: RELIABLE,         |
-// | cmd_vel                     | geometry_msgs/Twist (Humble) or     | KEEP_LAST 10, VOLATILE     |
-// |                             | geometry_msgs/TwistStamped (Jazzy)  |                            |
-// | goal_pose                   | geometry_msgs/PoseStamped           | default                    |
-// | tf                          | tf2_msgs/TFMessage                  | tf: RELIABLE, KEEP_LAST    |
-// |                             |                                     | 100, VOLATILE              |
-// | goal_markers                | visualization_msgs/MarkerArray      | default                    |
+// | scan                        | sensor_msgs/LaserScan               | sensor data: BEST_EFFORT, |
+// |                             |                                     | KEEP_LAST 5, VOLATILE | |
+// odom                        | nav_msgs/Odometry                   | default: RELIABLE,         |
+// | cmd_vel                     | geometry_msgs/Twist (Humble) or     | KEEP_LAST 10, VOLATILE | |
+// | geometry_msgs/TwistStamped (Jazzy)  |                            | | goal_pose |
+// geometry_msgs/PoseStamped           | default                    | | tf | tf2_msgs/TFMessage |
+// tf: RELIABLE, KEEP_LAST    | |                             | | 100, VOLATILE              | |
+// goal_markers                | visualization_msgs/MarkerArray      | default                    |
 // The sensor-data profile is the one a real lidar driver publishes with: a RELIABLE reader
 // would not match it, so our scan reader is BEST_EFFORT (and matches a RELIABLE writer too).
 // Every endpoint offers and accepts XCDR1 only (the data representation ROS 2 uses).

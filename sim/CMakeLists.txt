@@ -8,7 +8,7 @@ find_package(DART 6.12 REQUIRED COMPONENTS collision-bullet CONFIG)
 # come after the inherited -march=native, so these files are built for x86-64-v2 (no AVX).
 # Nothing of Eigen or DART appears in this library's headers.
 set(tb3_sources turtlebot3/nav_spec.cc turtlebot3/goals.cc turtlebot3/nav_world.cc
-    turtlebot3/nav_env.cc)
+    turtlebot3/nav_env.cc turtlebot3/observation.cc)
 add_library(cimarl_sim_tb3 STATIC ${tb3_sources})
 set_source_files_properties(${tb3_sources} PROPERTIES COMPILE_OPTIONS "-march=x86-64-v2;-mtune=native")
 target_include_directories(cimarl_sim_tb3 PUBLIC ${PROJECT_SOURCE_DIR})

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "sim/turtlebot3/goals.h"
+#include "sim/turtlebot3/observation.h"
 
 namespace cimarl::sim::turtlebot3 {
 
@@ -198,17 +199,10 @@ void NavEnv::observe(int env) {
   const Arena& a = *envs_[i];
   for (int r = 0; r < kRobots; ++r) {
     const size_t k = static_cast<size_t>(r);
-    float* obs = &observations_[(k * m + i) * kObsDim];
-    a.world.scan(r, obs);
-    for (int b = 0; b < kBeams; ++b) obs[b] = static_cast<float>(obs[b] / params_.range_max);
-    const Pose2 p = a.world.pose(r);
-    const double dx = a.goals[r][0] - p.x, dy = a.goals[r][1] - p.y;
-    const double error = std::atan2(dy, dx) - p.yaw;
-    obs[kBeams] = static_cast<float>(std::sqrt(dx * dx + dy * dy));
-    obs[kBeams + 1] = static_cast<float>(std::sin(error));
-    obs[kBeams + 2] = static_cast<float>(std::cos(error));
-    obs[kBeams + 3] = static_cast<float>(a.last_v[k]);
-    obs[kBeams + 4] = static_cast<float>(a.last_w[k]);
+    float ranges[kBeams];
+    a.world.scan(r, ranges);
+    build_observation(params_, ranges, a.world.pose(r), a.goals[r], a.last_v[k], a.last_w[k],
+                      &observations_[(k * m + i) * kObsDim]);
   }
 }
 

@@ -34,8 +34,7 @@ struct NodeResult {
 
 // `node tests/ros2/js/<script> <args>`, at most 120 s.
 inline NodeResult run_node(const std::string& script, const std::string& args) {
-  const std::string command =
-      "timeout 120 node " + js_dir() + "/" + script + " " + args + " 2>&1";
+  const std::string command = "timeout 120 node " + js_dir() + "/" + script + " " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return {-1, "popen failed"};
   std::string output;

@@ -53,13 +53,12 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(geometry_msgs_msg_dds__Twist_, linear, angula
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(geometry_msgs_msg_dds__TwistStamped_, header, twist)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(geometry_msgs_msg_dds__TwistWithCovariance_, twist, covariance)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(geometry_msgs_msg_dds__Transform_, translation, rotation)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(geometry_msgs_msg_dds__TransformStamped_, header,
-                                   child_frame_id, transform)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(nav_msgs_msg_dds__Odometry_, header, child_frame_id, pose,
-                                   twist)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(geometry_msgs_msg_dds__TransformStamped_, header, child_frame_id,
+                                   transform)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(nav_msgs_msg_dds__Odometry_, header, child_frame_id, pose, twist)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(sensor_msgs_msg_dds__LaserScan_, header, angle_min, angle_max,
-                                   angle_increment, time_increment, scan_time, range_min,
-                                   range_max, ranges, intensities)
+                                   angle_increment, time_increment, scan_time, range_min, range_max,
+                                   ranges, intensities)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(sensor_msgs_msg_dds__CompressedImage_, header, format, data)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(tf2_msgs_msg_dds__TFMessage_, transforms)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(visualization_msgs_msg_dds__UVCoordinate_, u, v)

@@ -37,8 +37,8 @@ std::vector<uint8_t> bytes_on_the_wire(const dds::Participant& participant,
   std::string name = std::string("cimarl_wire_test/") + type->m_typename;
   for (char& ch : name) ch = ch == ':' ? '_' : ch;  // "::" is not allowed in a topic name
   const QosPtr qos = make_qos(QosProfile::kDefault);
-  const dds_entity_t topic = dds_create_topic(participant.handle(), type, name.c_str(), qos.get(),
-                                              nullptr);
+  const dds_entity_t topic =
+      dds_create_topic(participant.handle(), type, name.c_str(), qos.get(), nullptr);
   EXPECT_GT(topic, 0) << name;
   const dds_entity_t reader = dds_create_reader(participant.handle(), topic, qos.get(), nullptr);
   const dds_entity_t writer = dds_create_writer(participant.handle(), topic, qos.get(), nullptr);
@@ -67,8 +67,8 @@ std::vector<uint8_t> bytes_on_the_wire(const dds::Participant& participant,
 struct TypeCase {
   std::string ros_name;
   const dds_topic_descriptor_t* descriptor;
-  std::function<json(const std::vector<uint8_t>&)> decode;        // our codec
-  std::function<std::vector<uint8_t>(const json&)> encode;        // our codec
+  std::function<json(const std::vector<uint8_t>&)> decode;  // our codec
+  std::function<std::vector<uint8_t>(const json&)> encode;  // our codec
   std::function<std::vector<uint8_t>(const dds::Participant&, const json&)> wire;
 };
 
@@ -194,7 +194,8 @@ TEST_F(Ros2Wire, ForeignBytesDecodeInOursToTheSameValues) {
     const TypeCase& type = find_type(c.at("type"));
     const json got = type.decode(from_hex(c.at("hex")));
     EXPECT_EQ(got, c.at("value")) << type.ros_name << " filled=" << c.at("filled")
-                                  << "\n ours: " << got.dump() << "\n want: " << c.at("value").dump();
+                                  << "\n ours: " << got.dump()
+                                  << "\n want: " << c.at("value").dump();
   }
 }
 
