@@ -36,3 +36,6 @@ target_link_libraries(cimarl_report PUBLIC cimarl_render cimarl_trainer cimarl_t
                       cimarl_common PRIVATE nlohmann_json::nlohmann_json)
 target_sources(cimarl PRIVATE report_commands.cc)
 target_link_libraries(cimarl PRIVATE cimarl_report)
+# `cimarl record`, `drive`, `sim-robots`: ROS 2 robots over DDS (ros2/).
+target_sources(cimarl PRIVATE ros2_commands.cc)
+target_link_libraries(cimarl PRIVATE cimarl_ros2)

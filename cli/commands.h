@@ -24,6 +24,8 @@ void register_tb_commands(CLI::App& app, CommandContext& ctx);
 void register_render_commands(CLI::App& app, CommandContext& ctx);
 // report: one self-contained HTML page of a run directory (cli/report/).
 void register_report_commands(CLI::App& app, CommandContext& ctx);
+// record, drive, sim-robots: ROS 2 robots over DDS (ros2/).
+void register_ros2_commands(CLI::App& app, CommandContext& ctx);
 
 }  // namespace cimarl::cli
 

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   cimarl::cli::register_tb_commands(app, ctx);
   cimarl::cli::register_render_commands(app, ctx);
   cimarl::cli::register_report_commands(app, ctx);
+  cimarl::cli::register_ros2_commands(app, ctx);
   // Every numeric flag of every command is range-checked while parsing (cli/flag_checks.h).
   cimarl::cli::require_range_checks(app);
 

@@ -24,8 +24,8 @@ ResampledScan resample_scan(const LaserScan& scan, const tb3::NavParams& params)
 }
 
 void robot_observation(const tb3::NavParams& params, const ResampledScan& scan,
-                       const tb3::Pose2& pose, const double goal[2], double last_v,
-                       double last_w, float obs[tb3::kObsDim]) {
+                       const tb3::Pose2& pose, const double goal[2], double last_v, double last_w,
+                       float obs[tb3::kObsDim]) {
   tb3::build_observation(params, scan.ranges, pose, goal, last_v, last_w, obs);
 }
 

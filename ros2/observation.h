@@ -17,7 +17,7 @@ tb3::Pose2 odometry_pose(const Odometry& odom);
 ResampledScan resample_scan(const LaserScan& scan, const tb3::NavParams& params);
 
 void robot_observation(const tb3::NavParams& params, const ResampledScan& scan,
-                       const tb3::Pose2& pose, const double goal[2], double last_v,
-                       double last_w, float obs[tb3::kObsDim]);
+                       const tb3::Pose2& pose, const double goal[2], double last_v, double last_w,
+                       float obs[tb3::kObsDim]);
 
 }  // namespace cimarl::ros2

@@ -63,8 +63,8 @@ ResampledScan resample_scan(const ScanView& scan, const tb3::NavParams& params) 
         r = static_cast<float>(params.range_max);
         ++out.invalid;
       } else {
-        r = static_cast<float>(std::clamp(static_cast<double>(raw), params.range_min,
-                                          params.range_max));
+        r = static_cast<float>(
+            std::clamp(static_cast<double>(raw), params.range_min, params.range_max));
       }
     }
     out.ranges[k] = r;

@@ -4,3 +4,5 @@ cimarl_test(ros2_wire_test SOURCES wire_test.cc qos_test.cc
             LIBS cimarl_ros2 nlohmann_json::nlohmann_json)
 target_include_directories(ros2_wire_test PRIVATE ${PROJECT_SOURCE_DIR})
 cimarl_test(ros2_scan_test SOURCES scan_test.cc LIBS cimarl_ros2 cimarl_sim)
+cimarl_test(ros2_mcap_test SOURCES mcap_test.cc LIBS cimarl_ros2 nlohmann_json::nlohmann_json)
+add_dependencies(ros2_mcap_test cimarl)

@@ -80,7 +80,8 @@ TEST(Ros2Scan, AnyBeamCountTakesTheReadingNearestInAngle) {
 TEST(Ros2Scan, AnglesFromMinusPiAndClockwiseScansAreResampledByAngle) {
   const std::vector<float> r = ramp(360);
   const float inc = static_cast<float>(kTwoPi / 360);
-  const ResampledScan centred = resample_scan(view(r, static_cast<float>(-kTwoPi / 2), inc), kParams);
+  const ResampledScan centred =
+      resample_scan(view(r, static_cast<float>(-kTwoPi / 2), inc), kParams);
   for (int k = 0; k < tb3::kBeams; ++k) EXPECT_EQ(centred.ranges[k], r[(180 + 15 * k) % 360]) << k;
   // Clockwise: reading i at -i degrees, so beam k (15k degrees) is reading 360 - 15k.
   const ResampledScan cw = resample_scan(view(r, 0.0f, -inc), kParams);
@@ -97,7 +98,8 @@ TEST(Ros2Scan, InvalidAndOutOfRangeReadingsGoToTheLimits) {
   r[75] = 0.05f;                                    // below its range_min
   r[90] = 0.121f;                                   // valid
   const ResampledScan s = resample_scan(view(r, 0.0f, static_cast<float>(kTwoPi / 360)), kParams);
-  const float max = static_cast<float>(kParams.range_max), min = static_cast<float>(kParams.range_min);
+  const float max = static_cast<float>(kParams.range_max),
+              min = static_cast<float>(kParams.range_min);
   EXPECT_EQ(s.ranges[0], max);
   EXPECT_EQ(s.ranges[1], min);
   EXPECT_EQ(s.ranges[2], max);
@@ -122,8 +124,8 @@ TEST(Ros2Scan, InvalidAndOutOfRangeReadingsGoToTheLimits) {
 TEST(Ros2Scan, BeamsOutsideAPartialScanReadTheMaximumAndAreCounted) {
   // 181 readings over the front half, -90..90 degrees.
   const std::vector<float> r(181, 1.0f);
-  const ResampledScan s =
-      resample_scan(view(r, static_cast<float>(-kTwoPi / 4), static_cast<float>(kTwoPi / 360)), kParams);
+  const ResampledScan s = resample_scan(
+      view(r, static_cast<float>(-kTwoPi / 4), static_cast<float>(kTwoPi / 360)), kParams);
   for (int k = 0; k < tb3::kBeams; ++k) {
     const bool behind = k >= 7 && k <= 17;  // 105..255 degrees
     EXPECT_EQ(s.ranges[k], behind ? static_cast<float>(kParams.range_max) : 1.0f) << k;
