@@ -75,6 +75,13 @@ bool TopicWriterBase::wait_for_readers(uint32_t count, std::chrono::nanoseconds 
                       [&] { return matched_readers() >= count; });
 }
 
+bool TopicWriterBase::wait_for_acks(std::chrono::nanoseconds timeout) const {
+  const dds_return_t r = dds_wait_for_acks(writer_, timeout.count() < 0 ? 0 : timeout.count());
+  if (r == DDS_RETCODE_TIMEOUT) return false;
+  check_return(r, "waiting for acknowledgements on " + topic_name_);
+  return true;
+}
+
 TopicReaderBase::TopicReaderBase(const dds::Participant& participant, const std::string& topic,
                                  const dds_topic_descriptor_t* type, QosProfile profile)
     : topic_name_(topic), participant_(participant.handle()) {

@@ -28,6 +28,8 @@ class TopicWriterBase {
   uint32_t matched_readers() const;
   // Waits (waitset) until at least `count` readers match; false on timeout.
   bool wait_for_readers(uint32_t count, std::chrono::nanoseconds timeout) const;
+  // Waits until every matched reliable reader acknowledged what was written; false on timeout.
+  bool wait_for_acks(std::chrono::nanoseconds timeout) const;
   const std::string& topic() const { return topic_name_; }
   dds_entity_t handle() const { return writer_; }
 

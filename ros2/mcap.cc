@@ -51,8 +51,7 @@ void put_record(std::string& out, uint8_t op, const std::string& content) {
 // A bounds-checked cursor over one record's content (or the file).
 class Cursor {
  public:
-  Cursor(const std::string& path, const char* data, uint64_t size, uint64_t base,
-         const char* what)
+  Cursor(const std::string& path, const char* data, uint64_t size, uint64_t base, const char* what)
       : path_(path), data_(data), size_(size), base_(base), what_(what) {}
   template <class T>
   T get() {
@@ -325,8 +324,8 @@ McapContents read_mcap(const std::string& path) {
       ch.message_encoding = c.string();
       c.string();  // metadata
       if (ch.schema_id != 0 && out.schemas.count(ch.schema_id) == 0) {
-        fail(at, "channel " + std::to_string(id) + " names schema " +
-                     std::to_string(ch.schema_id) + ", which comes nowhere before it");
+        fail(at, "channel " + std::to_string(id) + " names schema " + std::to_string(ch.schema_id) +
+                     ", which comes nowhere before it");
       }
       out.channels[id] = ch;
     } else if (op == kMessage) {
@@ -367,7 +366,8 @@ McapContents read_mcap(const std::string& path) {
       if (!compression.empty()) fail(pos, "chunk compressed with '" + compression + "'");
       const uint64_t n = c.get<uint64_t>();
       std::string records = c.bytes(n);
-      if (n != size) fail(pos, "chunk of " + std::to_string(n) + " bytes says " + std::to_string(size));
+      if (n != size)
+        fail(pos, "chunk of " + std::to_string(n) + " bytes says " + std::to_string(size));
       const uint32_t computed = crc32_iso(records.data(), records.size());
       if (crc != 0 && crc != computed) {
         fail(pos, "chunk CRC " + hex32(computed) + ", stored " + hex32(crc));

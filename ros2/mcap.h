@@ -56,8 +56,8 @@ class McapWriter {
 
   std::string path_;
   size_t chunk_bytes_;
-  std::string file_;    // everything written so far
-  std::string chunk_;   // records of the open chunk
+  std::string file_;   // everything written so far
+  std::string chunk_;  // records of the open chunk
   std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_index_;  // log time, offset
   uint64_t chunk_start_ = 0, chunk_end_ = 0;
   std::string schemas_, channels_;  // their records again, for the summary

@@ -25,7 +25,8 @@ TurtleBot3Policy::TurtleBot3Policy(const std::string& checkpoint_or_run) : rng_(
       spec.act_dim != tb3::kActionDim) {
     throw std::invalid_argument(path_ + ": the checkpoint's shapes are not turtlebot3_nav's");
   }
-  auto algorithm = make_algorithm(cfg_, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
+  auto algorithm =
+      make_algorithm(cfg_, TransitionLayout{spec.n_agents, spec.obs_dim, spec.act_dim});
   algorithm->load(ckpt.learner());
   PolicyShape shape{spec.n_agents, spec.obs_dim, spec.act_dim, cfg_.network().hidden(),
                     cfg_.network().layers()};
@@ -40,7 +41,8 @@ TurtleBot3Policy::TurtleBot3Policy(const std::string& checkpoint_or_run) : rng_(
   std::copy(block.begin(), block.end(), policy_.block().begin());
 }
 
-void TurtleBot3Policy::act(const float obs[tb3::kRobots * tb3::kObsDim], int command[tb3::kRobots]) {
+void TurtleBot3Policy::act(const float obs[tb3::kRobots * tb3::kObsDim],
+                           int command[tb3::kRobots]) {
   // [agent][batch = 1][obs]: the robots' observations in order.
   policy_.act(obs, 1, /*explore=*/false, cfg_.train().gumbel_temperature(), rng_, actions_.data());
   for (int r = 0; r < tb3::kRobots; ++r) {

@@ -28,7 +28,7 @@ class TurtleBot3Policy {
 
   const config::ExperimentConfig& config() const { return cfg_; }
   const std::string& path() const { return path_; }  // the checkpoint file used
-  int64_t episodes() const { return episodes_; }      // training episodes of the checkpoint
+  int64_t episodes() const { return episodes_; }     // training episodes of the checkpoint
   const nn::Params& block() const { return policy_.block(); }
 
  private:

@@ -26,16 +26,18 @@ class Channels {
   uint16_t add(const std::string& topic, const std::string& ros_type) {
     auto it = schema_.find(ros_type);
     if (it == schema_.end()) {
-      it = schema_.emplace(ros_type, writer_->add_schema(ros_type, "ros2msg", ros2msg_schema(ros_type)))
-               .first;
+      it =
+          schema_
+              .emplace(ros_type, writer_->add_schema(ros_type, "ros2msg", ros2msg_schema(ros_type)))
+              .first;
     }
     return writer_->add_channel(it->second, topic, "cdr");
   }
   template <class T>
   void write(uint16_t channel, int64_t stamp_ns, const T& msg) {
     const std::vector<uint8_t> bytes = serialize(msg);
-    writer_->write_message(channel, static_cast<uint64_t>(stamp_ns), static_cast<uint64_t>(stamp_ns),
-                           bytes.data(), bytes.size());
+    writer_->write_message(channel, static_cast<uint64_t>(stamp_ns),
+                           static_cast<uint64_t>(stamp_ns), bytes.data(), bytes.size());
   }
 
  private:
@@ -95,6 +97,7 @@ RecordResult record_mcap(TurtleBot3Policy& policy, const RecordOptions& options)
     eo.seed = options.seed;
     eo.stream_base = kEvalStreamBase + static_cast<uint64_t>(e);
     tb3::NavEnv env(eo);
+    env.reset_all();  // as evaluation's rollout does: its episodes are the stream's second draw
     const tb3::NavParams& params = env.params();
     std::vector<std::array<double, 2>> goals(n);
     for (int r = 0; r < n; ++r) goals[r] = {env.goal(0, r)[0], env.goal(0, r)[1]};

@@ -13,8 +13,8 @@
 namespace cimarl::ros2 {
 
 struct RecordOptions {
-  std::string out;     // the .mcap file
-  int episodes = 3;    // 1..1000
+  std::string out;        // the .mcap file
+  int episodes = 3;       // 1..1000
   uint64_t seed = 12345;  // eval's default: episode k is eval's episode k
   // The robots' namespaces (three).
   std::vector<std::string> robots = {"tb3_0", "tb3_1", "tb3_2"};

@@ -30,9 +30,8 @@ void fill_scan(ScanMessage* out, const std::string& ns, int64_t stamp_ns, const 
   out->frame = ns + "/base_scan";
   out->ranges.resize(static_cast<size_t>(beams));
   for (int i = 0; i < beams; ++i) {
-    out->ranges[static_cast<size_t>(i)] = ranges_m[i] >= params.range_max
-                                              ? std::numeric_limits<float>::infinity()
-                                              : ranges_m[i];
+    out->ranges[static_cast<size_t>(i)] =
+        ranges_m[i] >= params.range_max ? std::numeric_limits<float>::infinity() : ranges_m[i];
   }
   LaserScan& s = out->msg;
   s = LaserScan{};
@@ -110,8 +109,12 @@ void fill_goal_markers(MarkerMessage* out, const std::vector<std::string>& names
       m.pose.position.y = goals[r][1];
       m.pose.orientation.w = 1.0;
       const float* c = kColours[r % 3];
-      m.color.r = states[r] == GoalState::kCollided ? 0.9f : states[r] == GoalState::kReached ? 0.1f : c[0];
-      m.color.g = states[r] == GoalState::kReached ? 0.8f : states[r] == GoalState::kCollided ? 0.1f : c[1];
+      m.color.r = states[r] == GoalState::kCollided  ? 0.9f
+                  : states[r] == GoalState::kReached ? 0.1f
+                                                     : c[0];
+      m.color.g = states[r] == GoalState::kReached    ? 0.8f
+                  : states[r] == GoalState::kCollided ? 0.1f
+                                                      : c[1];
       m.color.b = states[r] == GoalState::kOpen ? c[2] : 0.1f;
       m.color.a = 0.6f;
       m.text = const_cast<char*>(k == 1 ? out->texts[r].c_str() : kEmpty.c_str());

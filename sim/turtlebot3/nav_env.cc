@@ -130,8 +130,44 @@ void NavEnv::step_env(int env, const float* actions) {
     w[r] = held[r] ? 0.0
                    : std::clamp(params_.command_angular[static_cast<size_t>(best)],
                                 -params_.max_angular, params_.max_angular);
-    a.last_v[k] = v[r];
-    a.last_w[k] = w[r];
+  }
+  advance_env(env, v, w, held);
+}
+
+void NavEnv::step_commands(int env, const double v_in[kRobots], const double w_in[kRobots]) {
+  if (env < 0 || env >= num_envs()) {
+    throw std::out_of_range("NavEnv::step_commands: env " + std::to_string(env) + " not in [0, " +
+                            std::to_string(num_envs()) + ")");
+  }
+  const size_t i = static_cast<size_t>(env);
+  const size_t m = envs_.size();
+  if (episode_done_[i]) {
+    for (size_t k = 0; k < kRobots; ++k) rewards_[k * m + i] = 0.0f;
+    return;
+  }
+  const Arena& a = *envs_[i];
+  double v[kRobots], w[kRobots];
+  uint8_t held[kRobots];
+  for (int r = 0; r < kRobots; ++r) {
+    held[r] = a.outcome[static_cast<size_t>(r)] != Outcome::kMoving ? 1 : 0;
+    v[r] = held[r] ? 0.0 : std::clamp(v_in[r], -params_.max_linear, params_.max_linear);
+    w[r] = held[r] ? 0.0 : std::clamp(w_in[r], -params_.max_angular, params_.max_angular);
+  }
+  advance_env(env, v, w, held);
+}
+
+void NavEnv::scan_beams(int env, int robot, int beams, float* ranges) const {
+  envs_.at(static_cast<size_t>(env))->world.scan_beams(robot, beams, ranges);
+}
+
+void NavEnv::advance_env(int env, const double v[kRobots], const double w[kRobots],
+                         const uint8_t held[kRobots]) {
+  const size_t i = static_cast<size_t>(env);
+  const size_t m = envs_.size();
+  Arena& a = *envs_[i];
+  for (size_t k = 0; k < kRobots; ++k) {
+    a.last_v[k] = v[k];
+    a.last_w[k] = w[k];
   }
   a.world.advance(v, w, held);
   const int32_t steps = ++episode_step_[i];

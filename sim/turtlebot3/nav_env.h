@@ -60,12 +60,22 @@ class NavEnv final : public VectorEnv {
   const double* goal(int env, int robot) const;
   Outcome outcome(int env, int robot) const;
   const NavParams& params() const { return params_; }
+
+  // ROS 2 robot API (cimarl sim-robots): one control step of env `env` with body-frame
+  // commands v[r] m/s, w[r] rad/s instead of actions (clamped to the robot's limits; a
+  // stopped robot stays), under the same rules as step(); and the lidar of `robot` with
+  // `beams` rays in metres (NavWorld::scan_beams).
+  void step_commands(int env, const double v[kRobots], const double w[kRobots]);
+  void scan_beams(int env, int robot, int beams, float* ranges) const;
   const NavOptions& options() const { return nav_; }
 
  private:
   struct Arena;
   void reset_env(int env);
   void step_env(int env, const float* actions);
+  // The step after the commands are chosen (held[r]: robot r is stopped).
+  void advance_env(int env, const double v[kRobots], const double w[kRobots],
+                   const uint8_t held[kRobots]);
   void observe(int env);
 
   NavParams params_;

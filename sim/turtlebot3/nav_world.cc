@@ -410,6 +410,33 @@ void NavWorld::scan(int robot, float ranges[kBeams]) const {
   }
 }
 
+void NavWorld::scan_beams(int robot, int beams, float* ranges) const {
+  const Impl& m = *impl_;
+  const size_t i = static_cast<size_t>(robot);
+  const NavParams& p = m.params;
+  const Eigen::Isometry3d& tf = m.bodies[i]->getBodyNodePtr()->getWorldTransform();
+  const Eigen::Vector3d from = tf * Eigen::Vector3d(0, 0, m.lidar_z);
+  BulletGroupAccess::update(*m.lidar_groups[i]);
+  const btCollisionWorld& world = *m.lidar_worlds[i];
+  const btVector3 origin(from.x(), from.y(), from.z());
+  constexpr double kTwoPi = 6.283185307179586;
+  for (int k = 0; k < beams; ++k) {
+    const double angle = kTwoPi * k / beams;
+    const Eigen::Vector3d dir =
+        tf.linear() * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
+    const Eigen::Vector3d to = from + p.range_max * dir;
+    const btVector3 end(to.x(), to.y(), to.z());
+    btCollisionWorld::ClosestRayResultCallback hit(origin, end);
+    world.rayTest(origin, end, hit);
+    double range = p.range_max;
+    if (hit.hasHit()) {
+      range = std::clamp(static_cast<double>(hit.m_closestHitFraction) * p.range_max, p.range_min,
+                         p.range_max);
+    }
+    ranges[k] = static_cast<float>(range);
+  }
+}
+
 void NavWorld::wall_contacts(uint8_t touching[kRobots]) const {
   const Impl& m = *impl_;
   for (int r = 0; r < kRobots; ++r) touching[r] = 0;

@@ -51,6 +51,9 @@ class NavWorld {
   // counter-clockwise from the robot's heading; range_min..range_max, no hit reads
   // range_max, closer than range_min reads range_min.
   void scan(int robot, float ranges[kBeams]) const;
+  // The same lidar with `beams` rays (beam k at 2*pi*k/beams), e.g. a real TurtleBot3's 360
+  // (cimarl sim-robots).
+  void scan_beams(int robot, int beams, float* ranges) const;
 
   // touching[r] = 1 where robot r's body touches a wall (Bullet contact).
   void wall_contacts(uint8_t touching[kRobots]) const;

@@ -135,7 +135,8 @@ TEST_F(Ros2Mcap, DamagedChunksAndSummariesAreReported) {
 class Ros2Record : public Ros2Mcap {
  protected:
   static void SetUpTestSuite() {
-    run_ = std::filesystem::temp_directory_path() / ("cimarl_ros2_record_" + std::to_string(::getpid()));
+    run_ = std::filesystem::temp_directory_path() /
+           ("cimarl_ros2_record_" + std::to_string(::getpid()));
     std::filesystem::remove_all(run_);
     train_ = cimarl::testing::run_cimarl(
         "train " + std::string(CIMARL_SOURCE_DIR) + "/configs/ddpg_turtlebot3_nav.pbtxt" +
@@ -170,7 +171,8 @@ TEST_F(Ros2Record, EpisodesAreEvalsAndEveryMessageDecodesInTheRos2Codec) {
   const json got = mcap_check(out, &code);
   ASSERT_EQ(code, 0) << got.dump().substr(0, 4000);
   EXPECT_EQ(got["decoded"].get<size_t>(), ours.messages.size());
-  for (const char* topic : {"/tb3_0/scan", "/tb3_1/odom", "/tb3_2/cmd_vel", "/tf", "/goal_markers"}) {
+  for (const char* topic :
+       {"/tb3_0/scan", "/tb3_1/odom", "/tb3_2/cmd_vel", "/tf", "/goal_markers"}) {
     EXPECT_GT(got["topics"][topic].get<int>(), 0) << topic;
   }
   EXPECT_EQ(got["schemas"]["/tb3_0/scan"], "sensor_msgs/msg/LaserScan ros2msg cdr");
