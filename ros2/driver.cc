@@ -9,8 +9,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "common/dds/error.h"
 #include <spdlog/spdlog.h>
+#include "common/dds/error.h"
 #include "ros2/observation.h"
 
 namespace cimarl::ros2 {
@@ -28,7 +28,7 @@ struct Robot {
   std::optional<ResampledScan> scan;
   std::optional<tb3::Pose2> pose;
   std::optional<std::array<double, 2>> goal;
-  Clock::time_point scan_at, odom_at;
+  Clock::time_point scan_at, odom_at, command_at;
   bool new_scan = false;
   // Last command sent (the observation's last command).
   double v = 0, w = 0;
@@ -62,7 +62,8 @@ void DriveOptions::validate() const {
                                 ": must be in [0, 3.5) m");
   }
   if (!(status_every_s >= 0)) {
-    throw std::invalid_argument("--status-every " + std::to_string(status_every_s) + ": must be >= 0");
+    throw std::invalid_argument("--status-every " + std::to_string(status_every_s) +
+                                ": must be >= 0");
   }
   participant.validate();
 }
@@ -88,8 +89,9 @@ std::vector<std::array<double, 2>> read_goals_file(const std::string& path, size
     goals.push_back(g);
   }
   if (goals.size() != robots) {
-    throw std::invalid_argument(path + ": " + std::to_string(goals.size()) + " goals, --robots has " +
-                                std::to_string(robots) + " (one 'x y' line per robot, in order)");
+    throw std::invalid_argument(path + ": " + std::to_string(goals.size()) +
+                                " goals, --robots has " + std::to_string(robots) +
+                                " (one 'x y' line per robot, in order)");
   }
   return goals;
 }
@@ -99,7 +101,8 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
   options.validate();
   const tb3::NavParams params;  // the simulator's robot, sensor and rules
   std::vector<std::array<double, 2>> file_goals;
-  if (!options.goals_file.empty()) file_goals = read_goals_file(options.goals_file, options.robots.size());
+  if (!options.goals_file.empty())
+    file_goals = read_goals_file(options.goals_file, options.robots.size());
   const dds::Participant participant(options.participant);
   std::vector<Robot> robots(options.robots.size());
   const dds_entity_t waitset =
@@ -126,16 +129,18 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
                       "attaching odom");
   }
   spdlog::info("drive: {} robots ({}), policy {} ({} episodes of {}), cmd_vel {}, stale {} ms, {}",
-           robots.size(), options.robots[0] + ",...", policy.path(), policy.episodes(),
-           policy.config().algorithm(), options.cmd_vel == CmdVelType::kTwist ? "Twist" : "TwistStamped",
-           options.stale_ms,
-           options.control_rate_hz > 0 ? std::to_string(options.control_rate_hz) + " Hz"
-                                       : std::string("on each scan"));
+               robots.size(), options.robots[0] + ",...", policy.path(), policy.episodes(),
+               policy.config().algorithm(),
+               options.cmd_vel == CmdVelType::kTwist ? "Twist" : "TwistStamped", options.stale_ms,
+               options.control_rate_hz > 0
+                   ? "on each scan, at most " + fmt::format("{:g}", options.control_rate_hz) + " Hz"
+                   : std::string("on every scan"));
 
   const bool on_scan = options.control_rate_hz == 0;
-  // On each scan, a stale robot is still noticed by a 5 Hz check.
+  // The safety tick runs at the control rate (5 Hz when acting on every scan).
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / (on_scan ? 5.0 : options.control_rate_hz)));
+  const auto min_gap = std::chrono::duration_cast<Clock::duration>(0.8 * period);
   Clock::time_point next_tick = Clock::now() + period;
   Clock::time_point next_status = Clock::now();
   std::array<float, tb3::kRobots * tb3::kObsDim> obs{};
@@ -165,6 +170,7 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
       }
       robot.v = robot.w = 0;
       robot.cmd->write(0, 0, wall_time_ns());
+      robot.command_at = now;
       ++robot.commands;
     }
     if (driving.empty()) return;
@@ -174,17 +180,18 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
       Robot& robot = robots[r];
       command_velocity(params, command[r], &robot.v, &robot.w);
       robot.cmd->write(robot.v, robot.w, wall_time_ns());
+      robot.command_at = now;
       ++robot.commands;
     }
   };
 
   while (!stop.load()) {
     const Clock::time_point now0 = Clock::now();
-    const auto wait = std::max<Clock::duration>(Clock::duration(0), std::min(next_tick, next_status) - now0);
+    const auto wait =
+        std::max<Clock::duration>(Clock::duration(0), std::min(next_tick, next_status) - now0);
     // Short waits so that a stop request is seen within 50 ms.
-    const dds_duration_t timeout =
-        std::min<dds_duration_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count(),
-                                 DDS_MSECS(50));
+    const dds_duration_t timeout = std::min<dds_duration_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count(), DDS_MSECS(50));
     dds::check_return(dds_waitset_wait(waitset, nullptr, 0, timeout), "waiting for robot data");
     const Clock::time_point now = Clock::now();
     std::vector<size_t> fresh;
@@ -197,7 +204,8 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
           robot.new_scan = true;
           ++robot.scans;
         } catch (const std::invalid_argument& e) {
-          if (robot.bad_scans++ == 0) spdlog::warn("drive: {}/scan refused: {}", robot.ns, e.what());
+          if (robot.bad_scans++ == 0)
+            spdlog::warn("drive: {}/scan refused: {}", robot.ns, e.what());
         }
       });
       robot.odom_reader->take([&](const Odometry& o, const dds_sample_info_t&) {
@@ -209,39 +217,37 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
           robot.goal = std::array<double, 2>{g.pose.position.x, g.pose.position.y};
         });
       }
-      if (on_scan && robot.new_scan && robot.pose) {
+      // A robot acts on its new scan (the lidar's 5 Hz is the control rate), but not sooner
+      // than 0.8 periods after its last command (a faster lidar waits).
+      if (robot.new_scan && robot.pose && (on_scan || now - robot.command_at >= min_gap)) {
         robot.new_scan = false;
         fresh.push_back(r);
       }
     }
     if (!fresh.empty()) control(fresh, now);
     if (now >= next_tick) {
-      if (on_scan) {
-        // Only the safety check: a robot whose data went stale is stopped.
-        std::vector<size_t> stale;
-        for (size_t r = 0; r < robots.size(); ++r) {
-          Robot& robot = robots[r];
-          const bool old = !robot.scan || age_ms(now, robot.scan_at) > options.stale_ms ||
-                           !robot.pose || age_ms(now, robot.odom_at) > options.stale_ms;
-          if (old && robot.state != "stale" && robot.scan) stale.push_back(r);
-        }
-        if (!stale.empty()) control(stale, now);
-      } else {
-        std::vector<size_t> all(robots.size());
-        for (size_t r = 0; r < robots.size(); ++r) all[r] = r;
-        control(all, now);
+      // The safety tick: a robot whose data went stale (or stays stale) is stopped, at every
+      // tick until data comes again.
+      std::vector<size_t> stale;
+      for (size_t r = 0; r < robots.size(); ++r) {
+        Robot& robot = robots[r];
+        const bool old = !robot.scan || age_ms(now, robot.scan_at) > options.stale_ms ||
+                         !robot.pose || age_ms(now, robot.odom_at) > options.stale_ms;
+        if (old && (robot.scan || robot.pose)) stale.push_back(r);
       }
+      if (!stale.empty()) control(stale, now);
       next_tick += period;
       if (next_tick < now) next_tick = now + period;
     }
     if (options.status_every_s > 0 && now >= next_status) {
       for (const Robot& robot : robots) {
-        std::fprintf(out, "%s: %-9s goal %s  cmd %+.2f m/s %+.2f rad/s  scan %s  odom %s\n",
-                     robot.ns.c_str(), robot.state.c_str(),
-                     robot.goal ? (std::to_string(robot.distance).substr(0, 5) + " m").c_str() : "none",
-                     robot.v, robot.w,
-                     robot.scan ? (std::to_string(age_ms(now, robot.scan_at)) + " ms").c_str() : "none",
-                     robot.pose ? (std::to_string(age_ms(now, robot.odom_at)) + " ms").c_str() : "none");
+        std::fprintf(
+            out, "%s: %-9s goal %s  cmd %+.2f m/s %+.2f rad/s  scan %s  odom %s\n",
+            robot.ns.c_str(), robot.state.c_str(),
+            robot.goal ? (std::to_string(robot.distance).substr(0, 5) + " m").c_str() : "none",
+            robot.v, robot.w,
+            robot.scan ? (std::to_string(age_ms(now, robot.scan_at)) + " ms").c_str() : "none",
+            robot.pose ? (std::to_string(age_ms(now, robot.odom_at)) + " ms").c_str() : "none");
       }
       std::fflush(out);
       next_status = now + std::chrono::duration_cast<Clock::duration>(

@@ -2,6 +2,9 @@
 // scan (sensor-data QoS) and odom, takes its goal from a file or from goal_pose, builds the
 // simulator's observation (observation.h) and publishes the policy's command on cmd_vel.
 //
+// Control: a robot acts on each new scan (a TurtleBot3's lidar gives 5 Hz, the policy's
+// control rate), at most control_rate_hz times per second; a tick at that rate stops robots
+// whose data went stale.
 // Safety, checked in this order at every control step, each giving a zero command:
 //   no goal yet ("no goal"); no scan or odometry yet, or the newest older than stale_ms
 //   ("stale"); within the goal radius ("reached"); a resampled reading below
@@ -27,7 +30,7 @@ struct DriveOptions {
   std::string goals_file;  // "x y" (or "x,y") per line in the order of robots; empty: goal_pose
   CmdVelType cmd_vel = CmdVelType::kTwist;
   int stale_ms = 500;             // sensor data older than this stops the robot
-  double control_rate_hz = 5.0;   // the policy's control period (0.2 s); 0: on each new scan
+  double control_rate_hz = 5.0;   // the policy's control period (0.2 s); 0: every scan, no limit
   double collision_range = 0.13;  // metres: a reading below it stops the robot
   double status_every_s = 1.0;    // live lines; 0: none
   dds::ParticipantOptions participant;
@@ -40,7 +43,7 @@ struct DriveOptions {
 std::vector<std::array<double, 2>> read_goals_file(const std::string& path, size_t robots);
 
 // Runs until `stop` is set; returns the exit code (0). `out` receives the live lines.
-int run_drive(TurtleBot3Policy& policy, const DriveOptions& options,
-              const std::atomic<bool>& stop, std::FILE* out);
+int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::atomic<bool>& stop,
+              std::FILE* out);
 
 }  // namespace cimarl::ros2

@@ -84,7 +84,8 @@ SimRobotsResult run_sim_robots(const config::ExperimentConfig& cfg, const SimRob
   if (options.rate == SimRobotsOptions::Rate::kCommands) {
     // Stepping on commands: the first scan and goal must not be lost to a driver still
     // discovering us (scan is best effort, both volatile), so wait for it to match.
-    std::fprintf(out, "sim-robots: waiting for a driver on every robot's scan, goal_pose and cmd_vel\n");
+    std::fprintf(out,
+                 "sim-robots: waiting for a driver on every robot's scan, goal_pose and cmd_vel\n");
     std::fflush(out);
     for (size_t r = 0; r < n && !stop.load(); ++r) {
       while (!stop.load() && !(scans[r]->wait_for_readers(1, std::chrono::milliseconds(100)) &&
@@ -124,7 +125,8 @@ SimRobotsResult run_sim_robots(const config::ExperimentConfig& cfg, const SimRob
     const tb3::NavParams& params = env.params();
     std::vector<std::array<double, 2>> goals(n);
     std::vector<GoalState> states(n, GoalState::kOpen);
-    for (size_t r = 0; r < n; ++r) goals[r] = {env.goal(0, static_cast<int>(r))[0], env.goal(0, static_cast<int>(r))[1]};
+    for (size_t r = 0; r < n; ++r)
+      goals[r] = {env.goal(0, static_cast<int>(r))[0], env.goal(0, static_cast<int>(r))[1]};
     const int64_t episode_stamp = wall_time_ns();
     static const std::string kOdom = kOdomFrame;
     const auto publish_goals = [&]() {
@@ -146,7 +148,8 @@ SimRobotsResult run_sim_robots(const config::ExperimentConfig& cfg, const SimRob
     std::fprintf(out, "\n");
     std::fflush(out);
     // The goals first; commands that still arrive for the last episode are drained.
-    const Clock::time_point settle_end = Clock::now() + std::chrono::milliseconds(options.settle_ms);
+    const Clock::time_point settle_end =
+        Clock::now() + std::chrono::milliseconds(options.settle_ms);
     while (Clock::now() < settle_end && !stop.load()) drain(DDS_MSECS(10));
     std::array<double, tb3::kRobots> v{}, w{};
     Clock::time_point tick = Clock::now();
@@ -190,7 +193,8 @@ SimRobotsResult run_sim_robots(const config::ExperimentConfig& cfg, const SimRob
       if (options.rate == SimRobotsOptions::Rate::kRealtime) {
         tick += period;
         while (Clock::now() < tick && !stop.load()) {
-          const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(tick - Clock::now());
+          const auto left =
+              std::chrono::duration_cast<std::chrono::nanoseconds>(tick - Clock::now());
           drain(std::max<dds_duration_t>(0, std::min<dds_duration_t>(left.count(), DDS_MSECS(50))));
         }
         const Clock::time_point now = Clock::now();

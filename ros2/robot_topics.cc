@@ -1,7 +1,7 @@
 #include "ros2/robot_topics.h"
 
-#include <csignal>
 #include <chrono>
+#include <csignal>
 #include <set>
 #include <stdexcept>
 
@@ -40,7 +40,8 @@ CmdVelWriter::CmdVelWriter(const dds::Participant& participant, const std::strin
   if (type == CmdVelType::kTwist) {
     twist_ = std::make_unique<TopicWriter<Twist>>(participant, topic, QosProfile::kDefault);
   } else {
-    stamped_ = std::make_unique<TopicWriter<TwistStamped>>(participant, topic, QosProfile::kDefault);
+    stamped_ =
+        std::make_unique<TopicWriter<TwistStamped>>(participant, topic, QosProfile::kDefault);
   }
 }
 
@@ -74,7 +75,8 @@ CmdVelReader::CmdVelReader(const dds::Participant& participant, const std::strin
   if (type == CmdVelType::kTwist) {
     twist_ = std::make_unique<TopicReader<Twist>>(participant, topic, QosProfile::kDefault);
   } else {
-    stamped_ = std::make_unique<TopicReader<TwistStamped>>(participant, topic, QosProfile::kDefault);
+    stamped_ =
+        std::make_unique<TopicReader<TwistStamped>>(participant, topic, QosProfile::kDefault);
   }
 }
 

@@ -43,9 +43,8 @@ class CmdVelReader {
   template <class F>
   size_t take(F&& on_command) {
     if (twist_) {
-      return twist_->take([&](const Twist& t, const dds_sample_info_t&) {
-        on_command(t.linear.x, t.angular.z);
-      });
+      return twist_->take(
+          [&](const Twist& t, const dds_sample_info_t&) { on_command(t.linear.x, t.angular.z); });
     }
     return stamped_->take([&](const TwistStamped& t, const dds_sample_info_t&) {
       on_command(t.twist.linear.x, t.twist.angular.z);

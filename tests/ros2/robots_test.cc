@@ -42,7 +42,8 @@ class Ros2Robots : public ::testing::Test {
   // The checkpoint is trained once per build of cimarl and kept in the build's test folder:
   // ctest runs each test case in its own process, and training is deterministic.
   static void SetUpTestSuite() {
-    dir_ = (std::filesystem::temp_directory_path() / ("cimarl_ros2_robots_" + std::to_string(::getpid())))
+    dir_ = (std::filesystem::temp_directory_path() /
+            ("cimarl_ros2_robots_" + std::to_string(::getpid())))
                .string();
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
@@ -60,9 +61,9 @@ class Ros2Robots : public ::testing::Test {
       train_ = {0, "cached"};
     } else {
       std::filesystem::remove_all(run());
-      train_ = cimarl::testing::run_cimarl(
-          "train " + config() + " --episodes 600 --seed 7 --out " + run() +
-          " --set train.eval_every_episodes=0 --no-progress");
+      train_ =
+          cimarl::testing::run_cimarl("train " + config() + " --episodes 600 --seed 7 --out " +
+                                      run() + " --set train.eval_every_episodes=0 --no-progress");
       if (train_.exit_code == 0) std::ofstream(cache + "/key") << key << "\n";
     }
     ::close(lock);
@@ -84,8 +85,8 @@ class Ros2Robots : public ::testing::Test {
   // sim-robots stepping on commands and drive acting on each scan; sim-robots' summary.
   static json closed_loop(int episodes, int beams, const std::vector<std::string>& drive_extra,
                           const std::string& tag) {
-    std::vector<std::string> drive_args = {"drive", run(), "--domain", domain(), "--control-rate",
-                                           "0", "--status-every", "0"};
+    std::vector<std::string> drive_args = {"drive",          run(), "--domain",       domain(),
+                                           "--control-rate", "0",   "--status-every", "0"};
     drive_args.insert(drive_args.end(), drive_extra.begin(), drive_extra.end());
     ChildProcess drive(drive_args, dir_ + "/drive_" + tag + ".log");
     ChildProcess sim({"sim-robots", config(), "--domain", domain(), "--rate", "commands",
@@ -117,8 +118,8 @@ class FakeRobots {
  public:
   FakeRobots(int domain, CmdVelType type) : participant_(options(domain)) {
     for (const char* ns : {"tb3_0", "tb3_1", "tb3_2"}) {
-      scans_.push_back(std::make_unique<TopicWriter<LaserScan>>(participant_, topic_name(ns, "scan"),
-                                                                QosProfile::kSensorData));
+      scans_.push_back(std::make_unique<TopicWriter<LaserScan>>(
+          participant_, topic_name(ns, "scan"), QosProfile::kSensorData));
       odoms_.push_back(std::make_unique<TopicWriter<Odometry>>(participant_, topic_name(ns, "odom"),
                                                                QosProfile::kDefault));
       cmds_.push_back(std::make_unique<CmdVelReader>(participant_, ns, type));
@@ -178,8 +179,8 @@ std::string goals_file(const std::string& dir) {
 bool zero(const std::array<double, 2>& c) { return c[0] == 0 && c[1] == 0; }
 
 TEST_F(Ros2Robots, RecordedEpisodesAreEvalsEpisodes) {
-  const auto rec = cimarl::testing::run_cimarl("record " + run() + " --out " + dir_ +
-                                               "/e.mcap --episodes 10");
+  const auto rec =
+      cimarl::testing::run_cimarl("record " + run() + " --out " + dir_ + "/e.mcap --episodes 10");
   ASSERT_EQ(rec.exit_code, 0) << rec.output;
   const json e = eval(10);
   char expect[128];
@@ -216,10 +217,10 @@ TEST_F(Ros2Robots, ClosedLoopAgreesWithEvalFor360And230BeamScans) {
 
 TEST_F(Ros2Robots, AStaleScanStopsEveryRobotAndSigtermLeavesAStop) {
   FakeRobots robots(test_support::test_domain(11), CmdVelType::kStamped);
-  ChildProcess drive({"drive", run(), "--domain", std::to_string(test_support::test_domain(11)),
-                      "--goals", goals_file(dir_), "--cmd-vel", "stamped", "--stale-ms", "300",
-                      "--status-every", "0.5"},
-                     dir_ + "/drive_stale.log");
+  ChildProcess drive(
+      {"drive", run(), "--domain", std::to_string(test_support::test_domain(11)), "--goals",
+       goals_file(dir_), "--cmd-vel", "stamped", "--stale-ms", "300", "--status-every", "0.5"},
+      dir_ + "/drive_stale.log");
   ASSERT_TRUE(drive.started());
   // Bounded waits throughout: discovery, then fresh data until every robot is driven.
   const auto bound = std::chrono::steady_clock::now() + seconds(60);
@@ -254,8 +255,9 @@ TEST_F(Ros2Robots, AStaleScanStopsEveryRobotAndSigtermLeavesAStop) {
     robots.take();
   }
   ASSERT_TRUE(stopped()) << drive.output();
-  std::printf("stale scan: stops %.0f ms after the last scan (stale after 300 ms, 200 ms period)\n",
-              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  std::printf(
+      "stale scan: stops %.0f ms after the last scan (stale after 300 ms, 200 ms period)\n",
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   for (size_t r = 0; r < 3; ++r) {
     const auto& c = robots.commands_[r];
     size_t moving_after = 0, first_zero = c.size();
@@ -295,14 +297,16 @@ TEST_F(Ros2Robots, ACheckpointOfAnotherScenarioIsRefusedAtStart) {
   ChildProcess drive({"drive", particle, "--domain", domain(), "--status-every", "0"},
                      dir_ + "/drive_particle.log");
   EXPECT_EQ(drive.wait(seconds(60)), 2);
-  EXPECT_NE(drive.output().find("scenario 'simple_spread' is not turtlebot3_nav"), std::string::npos)
+  EXPECT_NE(drive.output().find("scenario 'simple_spread' is not turtlebot3_nav"),
+            std::string::npos)
       << drive.output();
 }
 
 TEST(Ros2Drive, BadFlagsAreRefusedNamingThem) {
   const auto robots = cimarl::testing::run_cimarl("drive x --robots tb3_0,tb3_1");
   EXPECT_EQ(robots.exit_code, 2);
-  EXPECT_NE(robots.output.find("--robots 'tb3_0,tb3_1': 2 robots"), std::string::npos) << robots.output;
+  EXPECT_NE(robots.output.find("--robots 'tb3_0,tb3_1': 2 robots"), std::string::npos)
+      << robots.output;
   const auto cmd = cimarl::testing::run_cimarl("drive x --cmd-vel jazzy");
   EXPECT_NE(cmd.output.find("--cmd-vel 'jazzy'"), std::string::npos) << cmd.output;
   const auto rate = cimarl::testing::run_cimarl("sim-robots x --rate fast");
