@@ -9,9 +9,10 @@
 #   learner           + actor
 #   driver            + learner (what drives an algorithm: schedule, files, resume)
 #   distributed       + driver, common/dds, idl
+#   ros2              + learner, common/dds, idl (beside distributed/: ROS 2 robots)
 #   cli, tests, bench anything
 #
-# So only distributed/ (and cli/) touch DDS.
+# So only distributed/, ros2/ (and cli/) touch DDS.
 #
 # Usage: deploy/check-layers.sh [ROOT]   (default: the repository this script is in)
 # Prints every include that goes the wrong way as FILE:LINE: DIR may not include PREFIX/,
@@ -36,6 +37,7 @@ declare -A allowed=(
   [learner]="common nn sim replay actor learner"
   [driver]="common nn sim replay actor learner driver"
   [distributed]="common common/dds idl nn sim replay actor learner driver distributed"
+  [ros2]="common common/dds idl nn sim replay actor learner ros2"
 )
 
 bad=0

@@ -9,9 +9,9 @@ fail() { echo "FAIL: $1"; exit 1; }
 
 bash "$src/deploy/check-layers.sh" "$src" || fail "the repository breaks its layers (above)"
 
-# The layer directories' sources only, then three includes against the layers: the learner
-# in replay/, the DDS transport in learner/, the driver in learner/.
-for d in common nn sim replay actor learner driver distributed; do
+# The layer directories' sources only, then four includes against the layers: the learner
+# in replay/, the DDS transport in learner/, the driver in learner/, distributed/ in ros2/.
+for d in common nn sim replay actor learner driver distributed ros2; do
   (cd "$src" && find "$d" -type f \( -name '*.h' -o -name '*.cc' \) -print0 |
      xargs -0 cp --parents -t "$work")
 done
@@ -23,7 +23,8 @@ plant() {  # FILE INCLUDE: before the file's first project include; prints its l
 line1=$(plant replay/replay_buffer.cc learner/algorithm.h)
 line2=$(plant learner/evaluate.cc common/dds/participant.h)
 line3=$(plant learner/checkpoint.cc driver/training_driver.h)
-[[ -n $line1 && -n $line2 && -n $line3 ]] || fail "includes not planted"
+line4=$(plant ros2/topics.cc distributed/service_context.h)  # ros2/ is beside distributed/
+[[ -n $line1 && -n $line2 && -n $line3 && -n $line4 ]] || fail "includes not planted"
 set +e
 out=$(bash "$src/deploy/check-layers.sh" "$work" 2>&1)
 rc=$?
@@ -35,5 +36,7 @@ grep -qx "learner/evaluate.cc:$line2: learner may not include common/dds/" <<<"$
   fail "the DDS transport in learner/ is not named: $out"
 grep -qx "learner/checkpoint.cc:$line3: learner may not include driver/" <<<"$out" ||
   fail "the driver in learner/ is not named: $out"
-[[ $(grep -c 'may not include' <<<"$out") -eq 3 ]] || fail "more than the planted ones: $out"
+grep -qx "ros2/topics.cc:$line4: ros2 may not include distributed/" <<<"$out" ||
+  fail "distributed/ in ros2/ is not named: $out"
+[[ $(grep -c 'may not include' <<<"$out") -eq 4 ]] || fail "more than the planted ones: $out"
 echo "PASS"
