@@ -55,7 +55,7 @@ double round_flops(const config::ExperimentConfig& cfg, const sim::EnvSpec& spec
     // head (2H -> H -> A) and the attention dot products and weighted sums over the N - 1
     // others. Round: target actors + target critic + critic fwd/bwd(weights and inputs)
     // + actors + critic fwd + actors bwd(weights).
-    const int hc = cfg.maac().own_defaults() ? cfg.maac().hidden() : h;
+    const int hc = cfg.maac().hidden();
     const double macs = static_cast<double>(o + a) * hc + static_cast<double>(o) * hc +
                         3.0 * hc * hc + 2.0 * hc * hc + static_cast<double>(hc) * a +
                         2.0 * (n - 1) * hc;
@@ -97,6 +97,8 @@ config::ExperimentConfig bench_config(const std::string& algorithm, const std::s
   cfg.set_algorithm(algorithm);
   cfg.set_scenario(scenario);
   cfg.mutable_curiosity()->set_enabled(algorithm == "cimaddpg");
+  // MAAC's critic as wide as the actors, as in configs/maac_*.pbtxt (the paper's protocol).
+  cfg.mutable_maac()->set_hidden(cfg.network().hidden());
   cfg.mutable_train()->set_threads(threads);
   validate(cfg, "bench");
   return cfg;

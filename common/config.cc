@@ -210,6 +210,17 @@ void validate(const config::ExperimentConfig& cfg, const std::string& origin) {
   require(c.obs_clip() > 0, origin, "curiosity.obs_clip", c.obs_clip(), "must be > 0");
   require(c.beta_decay_rounds() >= 0, origin, "curiosity.beta_decay_rounds", c.beta_decay_rounds(),
           "must be >= 0");
+  const auto& ma = cfg.maac();
+  require(ma.hidden() > 0, origin, "maac.hidden", ma.hidden(), "must be > 0");
+  require(ma.heads() > 0, origin, "maac.heads", ma.heads(), "must be > 0");
+  require(ma.reward_scale() > 0, origin, "maac.reward_scale", ma.reward_scale(), "must be > 0");
+  require(ma.critic_grad_clip() > 0, origin, "maac.critic_grad_clip", ma.critic_grad_clip(),
+          "must be > 0");
+  require(ma.critic_weight_decay() >= 0, origin, "maac.critic_weight_decay",
+          ma.critic_weight_decay(), "must be >= 0");
+  require(!ma.own_defaults(), origin, "maac.own_defaults", "true",
+          "no longer supported: it replaced train.* by MAAC's own values whatever they said; "
+          "state them in train.* and maac.* (configs/maac_simple_spread_own.pbtxt)");
   const auto& r = cfg.rollout();
   require(r.envs() > 0, origin, "rollout.envs", r.envs(), "must be > 0");
   require(r.envs() <= static_cast<int64_t>(streams::kMaxEnvsPerWorker), origin, "rollout.envs",

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 #include "common/random_streams.h"
 #include "learner/agent_rows.h"
@@ -66,13 +67,13 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
   agents_.resize(n);
   for (int i = 0; i < n; ++i) {
     Agent& ag = agents_[i];
-    for (Critic* c : {&ag.ex, &ag.in}) {
+    for (MlpCritic* c : {&ag.ex, &ag.in}) {
+      c->ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
+      c->target_y.resize(batch_);
       if (c == &ag.in && !dual_critic_) break;
-      c->params.resize(cp);
-      critic_net_.init(c->params.data(), c == &ag.in ? init_in : init);
-      c->target = c->params;
-      c->grad.assign(cp, 0.0f);
-      c->adam = nn::Adam(cp, critic_opt);
+      nn::Params initial(cp);
+      critic_net_.init(initial.data(), c == &ag.in ? init_in : init);
+      c->start(std::move(initial), critic_opt);
       c->nonfinite_slot =
           nonfinite_.add("agent" + std::to_string(i) + (c == &ag.in ? "/critic_in" : "/critic_ex"));
     }
@@ -86,14 +87,10 @@ ActorCritic::ActorCritic(const config::ExperimentConfig& cfg, const TransitionLa
     ag.grad_input2.resize(critic_in_, batch_);
     ag.grad_actions.resize(a, batch_);
     ag.grad_logits.resize(a, batch_);
-    ag.target_y.resize(batch_);
-    ag.target_y_in.resize(batch_);
     ag.grad_q.resize(batch_);
     ag.active.resize(batch_);
     ag.actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
     ag.target_actor_ws = nn::MlpWorkspace(actor.shape(), batch_);
-    ag.critic_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
-    ag.critic_in_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
     ag.target_critic_ws = nn::MlpWorkspace(critic_net_.shape(), batch_);
   }
   if (curious) {
@@ -130,13 +127,13 @@ void ActorCritic::update_round(const float* const* batches) {
   refresh_metrics();
 }
 
-void ActorCritic::update_critic(Agent& ag, Critic& c, const float* target_y, const float* mask,
-                                int n_active, double* loss) {
-  critic_net_.forward(c.params.data(), ag.critic_input.data(), batch_, ag.critic_ws);
-  *loss = nn::masked_mse_loss(ag.critic_ws.output().data(), target_y, mask, n_active, batch_,
+void ActorCritic::update_critic(Agent& ag, MlpCritic& c, const float* mask, int n_active,
+                                double* loss) {
+  critic_net_.forward(c.params.data(), ag.critic_input.data(), batch_, c.ws);
+  *loss = nn::masked_mse_loss(c.ws.output().data(), c.target_y.data(), mask, n_active, batch_,
                               ag.grad_q.data());
   std::fill(c.grad.begin(), c.grad.end(), 0.0f);
-  critic_net_.backward(c.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.critic_ws,
+  critic_net_.backward(c.params.data(), ag.critic_input.data(), ag.grad_q.data(), c.ws,
                        c.grad.data(), nullptr);
   nn::clip_grad_norm(c.grad.data(), static_cast<int>(c.grad.size()), grad_clip_);
   nonfinite_.record(c.nonfinite_slot, *loss, c.adam.step(c.params.data(), c.grad.data()));
@@ -177,21 +174,19 @@ void ActorCritic::update_agent(int i, const float* rows) {
   const float* q_next = ag.target_critic_ws.output().data();
   for (int b = 0; b < batch_; ++b) {
     const float bootstrap = gamma_ * ((1.0f - terminal(b)) * (1.0f - done(b))) * q_next[b];
-    ag.target_y[b] = reward(b) + bootstrap;
-    if (r_cur != nullptr && !dual_critic_) ag.target_y[b] += r_cur[b];  // single-critic ablation
+    ag.ex.target_y[b] = reward(b) + bootstrap;
+    if (r_cur != nullptr && !dual_critic_) ag.ex.target_y[b] += r_cur[b];  // single-critic ablation
   }
   if (dual_critic_) {
     critic_net_.forward(ag.in.target.data(), ag.next_input.data(), batch_, ag.target_critic_ws);
     const float* q_in_next = ag.target_critic_ws.output().data();
     for (int b = 0; b < batch_; ++b) {
-      ag.target_y_in[b] =
+      ag.in.target_y[b] =
           r_cur[b] + gamma_ * ((1.0f - terminal(b)) * (1.0f - done(b))) * q_in_next[b];
     }
   }
-  update_critic(ag, ag.ex, ag.target_y.data(), mask, n_active, &ag.critic_loss);
-  if (dual_critic_) {
-    update_critic(ag, ag.in, ag.target_y_in.data(), mask, n_active, &ag.critic_in_loss);
-  }
+  update_critic(ag, ag.ex, mask, n_active, &ag.critic_loss);
+  if (dual_critic_) update_critic(ag, ag.in, mask, n_active, &ag.critic_in_loss);
 
   // Actor: ascend Q_ex (+ beta * Q_in) with a_i a Gumbel-softmax sample of the current
   // actor and the other agents' actions from the batch.
@@ -203,23 +198,23 @@ void ActorCritic::update_agent(int i, const float* rows) {
   ag.critic_input.block(action_row(i), 0, a, batch_) = ag.actions;
 
   const float scale = -1.0f / batch_;
-  critic_net_.forward(ag.ex.params.data(), ag.critic_input.data(), batch_, ag.critic_ws);
+  critic_net_.forward(ag.ex.params.data(), ag.critic_input.data(), batch_, ag.ex.ws);
   double q_sum = 0;
-  for (int b = 0; b < batch_; ++b) q_sum += ag.critic_ws.output().data()[b];
+  for (int b = 0; b < batch_; ++b) q_sum += ag.ex.ws.output().data()[b];
   std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale);
-  critic_net_.backward(ag.ex.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.critic_ws,
+  critic_net_.backward(ag.ex.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.ex.ws,
                        nullptr, ag.grad_input.data());
   ag.grad_actions = ag.grad_input.block(action_row(i), 0, a, batch_);
   const float beta = current_beta();
   if (dual_critic_ && beta != 0.0f) {
-    critic_net_.forward(ag.in.params.data(), ag.critic_input.data(), batch_, ag.critic_in_ws);
+    critic_net_.forward(ag.in.params.data(), ag.critic_input.data(), batch_, ag.in.ws);
     double q_in_sum = 0;
-    for (int b = 0; b < batch_; ++b) q_in_sum += ag.critic_in_ws.output().data()[b];
+    for (int b = 0; b < batch_; ++b) q_in_sum += ag.in.ws.output().data()[b];
     q_sum += beta * q_in_sum;
     ag.q_in_mean = q_in_sum / batch_;
     std::fill(ag.grad_q.begin(), ag.grad_q.end(), scale * beta);
-    critic_net_.backward(ag.in.params.data(), ag.critic_input.data(), ag.grad_q.data(),
-                         ag.critic_in_ws, nullptr, ag.grad_input2.data());
+    critic_net_.backward(ag.in.params.data(), ag.critic_input.data(), ag.grad_q.data(), ag.in.ws,
+                         nullptr, ag.grad_input2.data());
     ag.grad_actions += ag.grad_input2.block(action_row(i), 0, a, batch_);
   }
   nn::softmax_backward(ag.actions.data(), ag.grad_actions.data(), a, batch_, temperature_,

@@ -16,6 +16,7 @@
 #include "common/thread_pool.h"
 #include "learner/actor_set.h"
 #include "learner/algorithm.h"
+#include "learner/critic.h"
 #include "learner/curiosity.h"
 #include "learner/nonfinite_counter.h"
 #include "nn/mlp.h"
@@ -53,29 +54,24 @@ class ActorCritic final : public Algorithm {
   int critic_input_dim() const { return critic_in_; }
 
  private:
-  struct Critic {
-    nn::Params params, target, grad;
-    nn::Adam adam;
-    int nonfinite_slot = -1;  // in nonfinite_
-  };
+  using MlpCritic = Critic<nn::MlpWorkspace>;  // target_y: B
   struct Agent {
-    Critic ex;  // extrinsic critic (the only one without curiosity or with a single critic)
-    Critic in;  // intrinsic critic (dual critic only)
-    Rng rng;    // Gumbel noise of this agent's updates
+    MlpCritic ex;  // extrinsic critic (the only one without curiosity or with a single critic)
+    MlpCritic in;  // intrinsic critic (dual critic only)
+    Rng rng;       // Gumbel noise of this agent's updates
     // Workspaces, sized once for the batch.
     nn::Matrix critic_input, next_input, obs, actions, grad_input, grad_input2, grad_actions,
         grad_logits;
-    std::vector<float> target_y, target_y_in, grad_q;
+    std::vector<float> grad_q;
     std::vector<float> active;  // 1 where this agent acted in the batch's row (agent_rows.h)
-    nn::MlpWorkspace actor_ws, target_actor_ws, critic_ws, critic_in_ws, target_critic_ws;
+    nn::MlpWorkspace actor_ws, target_actor_ws, target_critic_ws;
     double critic_loss = 0, critic_in_loss = 0, actor_loss = 0, q_mean = 0, q_in_mean = 0;
     int actor_slot = -1;  // in nonfinite_
   };
 
   void update_agent(int i, const float* rows);
   // mask: the rows that count (nullptr: all), n_active of them.
-  void update_critic(Agent& a, Critic& c, const float* target_y, const float* mask, int n_active,
-                     double* loss);
+  void update_critic(Agent& a, MlpCritic& c, const float* mask, int n_active, double* loss);
   // Row of agent j's action inside a critic input column.
   int action_row(int j) const;
   void refresh_metrics();

@@ -1,6 +1,7 @@
-# Networks on Eigen, below both actor/ and learner/: MLPs, optimisers, batched functions
-# (cimarl_nn) and the actors' policy set (cimarl_policy), which rollout workers act with.
-cimarl_library(cimarl_nn mlp.cc optim.cc functions.cc)
+# Networks on Eigen, below both actor/ and learner/: MLPs, MAAC's attention critic, optimisers,
+# batched functions (cimarl_nn) and the actors' policy set (cimarl_policy), which rollout
+# workers act with.
+cimarl_library(cimarl_nn mlp.cc optim.cc functions.cc attention_critic.cc)
 target_link_libraries(cimarl_nn PUBLIC Eigen3::Eigen cimarl_common)
 # GCC 12 flags its own AVX-512 intrinsics (_mm512_undefined_ps), inlined through Eigen, as
 # maybe-uninitialized (GCC bug 105593, fixed in 13); PUBLIC as every user includes Eigen.

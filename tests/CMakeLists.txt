@@ -13,7 +13,7 @@ function(cimarl_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ENVIRONMENT "CYCLONEDDS_URI=")
 endfunction()
 
-foreach(area common sim learner replay actor dds cli system)
+foreach(area common nn sim learner replay actor dds cli system)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

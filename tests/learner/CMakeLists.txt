@@ -1,11 +1,5 @@
 # learner tests
 
-# --- nn (owner: nn) -----------------------------------------------------------------------
-cimarl_test(nn_test
-  SOURCES nn_mlp_test.cc nn_functions_test.cc nn_optim_test.cc nn_no_alloc_test.cc
-  LIBS cimarl_nn)
-# --- end nn -------------------------------------------------------------------------------
-
 # --- algorithms ---------------------------------------------------------------------------
 cimarl_test(learner_test
   SOURCES curiosity_test.cc checkpoint_test.cc actor_critic_test.cc dual_critic_test.cc
@@ -18,6 +12,6 @@ cimarl_test(trainer_test SOURCES trainer_test.cc trainer_episodes_test.cc evalua
 cimarl_test(trainer_turtlebot3_test SOURCES trainer_turtlebot3_test.cc LIBS cimarl_trainer)
 # --- end algorithms -----------------------------------------------------------------------
 
-# --- maac: attention critic, policy loss, the algorithm ------------------------------------
+# --- maac: policy loss, the algorithm (its critic: tests/nn/) ------------------------------
 cimarl_test(maac_test SOURCES maac_test.cc LIBS cimarl_trainer)
 # --- end maac -----------------------------------------------------------------------------

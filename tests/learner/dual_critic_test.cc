@@ -136,6 +136,7 @@ TEST(DualCritic, SingleCriticAblationTrainsOnRewardPlusCuriosity) {
 config::ExperimentConfig cimaac_cfg() {
   auto cfg = cfg_for("cimaac");
   cfg.mutable_maac()->set_heads(2);
+  cfg.mutable_maac()->set_hidden(16);
   cfg.mutable_network()->set_hidden(16);
   return cfg;
 }
