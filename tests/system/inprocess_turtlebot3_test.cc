@@ -1,9 +1,14 @@
 // The distributed roles on turtlebot3_nav in one process on one domain (loopback): episodes
 // of the DART world end on different steps per env, transitions flow worker -> replay ->
 // learner, update rounds happen, and the learner evaluates its policy every
-// train.eval_every_episodes episodes into metrics.csv as `cimarl train` does.
+// train.eval_every_episodes episodes into metrics.csv as `cimarl train` does. What arrives
+// says what happened: every row replay stored has a robot's +10 or -10 on the step its
+// done flag rises and only then, frozen robots done and silent, terminal exactly when all
+// are done; every evaluation's return is 10 (success - collision) over counts of its
+// 2 episodes x 3 robots, its steps to goal within what its successes allow.
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -15,6 +20,7 @@
 #include "distributed/learner_service.h"
 #include "distributed/replay_service.h"
 #include "distributed/rollout_service.h"
+#include "replay/replay_buffer.h"
 #include "tests/system/system_test_util.h"
 
 namespace cimarl {
@@ -100,29 +106,89 @@ TEST(SystemInProcess, TurtleBot3TransitionsFlowUpdatesHappenAndTheLearnerEvaluat
   // Episodes of the DART world end early (goal or collision for all robots) or at 500.
   EXPECT_LT(w.env_steps, w.episodes * 500 + 2 * 500);
 
+  // The rows replay holds, as the world made them (sim/turtlebot3/nav_env.cc): a robot is
+  // paid +10 (goal) or -10 (collision) on the step it stops and never else; once stopped it
+  // is frozen (done, unpaid) for the rest of the episode; terminal when all three stopped.
+  const ReplayBuffer& ring = replay.buffer();
+  const TransitionLayout& lay = ring.layout();
+  ASSERT_EQ(lay.n_agents, 3);
+  ASSERT_EQ(ring.size(), static_cast<int64_t>(r.transitions_stored));
+  std::vector<uint64_t> ends(lay.n_agents, 0);
+  for (int64_t k = 0; k < ring.size(); ++k) {
+    const float* row = ring.row(k);
+    bool all_done = true;
+    for (int i = 0; i < lay.n_agents; ++i) {
+      const float reward = row[lay.reward_offset(i)], done = row[lay.done_offset(i)];
+      const float frozen = row[lay.frozen_offset(i)];
+      SCOPED_TRACE("row " + std::to_string(k) + ", robot " + std::to_string(i));
+      ASSERT_TRUE(reward == 0.0f || reward == 10.0f || reward == -10.0f) << reward;
+      ASSERT_TRUE(done == 0.0f || done == 1.0f) << done;
+      ASSERT_TRUE(frozen == 0.0f || frozen == 1.0f) << frozen;
+      const bool ended_now = done == 1.0f && frozen == 0.0f;
+      ASSERT_EQ(reward != 0.0f, ended_now) << "reward " << reward << ", done " << done;
+      if (frozen == 1.0f) {
+        ASSERT_EQ(done, 1.0f);
+      }
+      ends[i] += ended_now ? 1 : 0;
+      all_done = all_done && done == 1.0f;
+    }
+    ASSERT_EQ(row[lay.terminal_offset()], all_done ? 1.0f : 0.0f) << "row " << k;
+  }
+  for (int i = 0; i < lay.n_agents; ++i) {  // at most one end per robot and episode
+    EXPECT_LE(ends[i], w.episodes + static_cast<uint64_t>(cfg.rollout().envs())) << i;
+  }
+  // Exploring robots end about 4 in 10 of their episodes (14 of 36 in one run): none at all
+  // would mean the checks above saw no end to check.
+  EXPECT_GT(ends[0] + ends[1] + ends[2], 0u);
+
   // metrics.csv: eval/* columns, and the learner's evaluations at 4, 8 ... episodes; eval2/*
   // at 5, 10 ...
   std::ifstream csv(dir + "/metrics.csv");
   std::string line;
   ASSERT_TRUE(std::getline(csv, line));
   const auto header = split_csv(line);
-  int at = -1, success = -1, at2 = -1;
+  int at = -1, success = -1, collision = -1, steps = -1, ret = -1, at2 = -1;
   for (size_t i = 0; i < header.size(); ++i) {
     if (header[i] == "eval/episode") at = static_cast<int>(i);
     if (header[i] == "eval2/episode") at2 = static_cast<int>(i);
     if (header[i] == "eval/success_rate") success = static_cast<int>(i);
+    if (header[i] == "eval/collision_rate") collision = static_cast<int>(i);
+    if (header[i] == "eval/steps_to_goal") steps = static_cast<int>(i);
+    if (header[i] == "eval/return") ret = static_cast<int>(i);
   }
   ASSERT_GE(at, 0) << line;
   ASSERT_GE(success, 0) << line;
+  ASSERT_GE(collision, 0) << line;
+  ASSERT_GE(steps, 0) << line;
+  ASSERT_GE(ret, 0) << line;
   ASSERT_GE(at2, 0) << line;
+  // An evaluation covers 2 episodes x 3 robots: rates are counts of 6 (the CSV's %.6g).
+  const double robots = 2.0 * 3;
+  const auto count_of = [&](double rate) {
+    const double count = rate * robots;
+    EXPECT_NEAR(count, std::round(count), 1e-4) << rate << " is no count of " << robots;
+    return std::round(count);
+  };
   double last_eval = 0, last_eval2 = 0;
+  int evaluations = 0;
   while (std::getline(csv, line)) {
     const auto row = split_csv(line);
     last_eval = std::stod(row[at]);
     last_eval2 = std::stod(row[at2]);
-    EXPECT_GE(std::stod(row[success]), 0.0);
-    EXPECT_LE(std::stod(row[success]), 1.0);
+    if (last_eval == 0) continue;  // no evaluation yet
+    ++evaluations;
+    SCOPED_TRACE(line);
+    const double s = std::stod(row[success]), c = std::stod(row[collision]);
+    const double reached = count_of(s), collided = count_of(c);
+    EXPECT_LE(reached + collided, robots);
+    // Return per robot and episode: +10 per goal, -10 per collision, nothing else.
+    EXPECT_NEAR(std::stod(row[ret]), 10.0 * (reached - collided) / robots, 1e-4);
+    // Steps to goal: 500 for a robot that never arrived, at least 1 for one that did.
+    const double to_goal = std::stod(row[steps]);
+    EXPECT_LE(to_goal, 500.0 + 1e-3);
+    EXPECT_GE(to_goal, (500.0 * (robots - reached) + reached) / robots - 1e-3);
   }
+  EXPECT_GE(evaluations, 1);
   EXPECT_GE(last_eval, 4.0);
   EXPECT_GE(last_eval2, 5.0);
   std::filesystem::remove_all(dir);
