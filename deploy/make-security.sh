@@ -21,10 +21,14 @@ if DIR or anything in it is a symbolic link, not yours, or a folder writable by 
 The .p7s files are S/MIME-signed by the CA (what Cyclone reads).
 
 Roles (default replay,learner,worker,launcher) and their grants:
-  worker    publishes transitions, status; subscribes policy_weights, status
-  replay    publishes sample_batches, status; subscribes transitions, sample_requests
-  learner   publishes sample_requests, policy_weights, status; subscribes sample_batches, status
+  worker    publishes transitions, status, worker_progress; subscribes policy_weights,
+            insert_budget
+  replay    publishes sample_batches, status, insert_budget; subscribes transitions,
+            sample_requests
+  learner   publishes sample_requests, policy_weights, status; subscribes sample_batches,
+            status, worker_progress
   launcher  subscribes status
+The control topics have one writing role each: insert_budget replay, worker_progress worker.
   observer  subscribes every topic, publishes nothing (monitoring; used by the tests)
 Several processes may share one role's identity (e.g. all workers).
 
@@ -63,19 +67,20 @@ command -v openssl >/dev/null || die "openssl not found (deploy/install-deps.sh 
 
 # The topics of idl/cimarl.idl (common/dds/topics.cc) and who writes and reads them.
 topics="cimarl/transitions cimarl/sample_requests cimarl/sample_batches cimarl/policy_weights cimarl/status"
+topics="$topics cimarl/insert_budget cimarl/worker_progress" # control: one writing role each
 publishes() {
   case "$1" in
-    worker) echo "cimarl/transitions cimarl/status" ;;
-    replay) echo "cimarl/sample_batches cimarl/status" ;;
+    worker) echo "cimarl/transitions cimarl/status cimarl/worker_progress" ;;
+    replay) echo "cimarl/sample_batches cimarl/status cimarl/insert_budget" ;;
     learner) echo "cimarl/sample_requests cimarl/policy_weights cimarl/status" ;;
     launcher | observer) echo "" ;;
   esac
 }
 subscribes() {
   case "$1" in
-    worker) echo "cimarl/policy_weights cimarl/status" ;;
+    worker) echo "cimarl/policy_weights cimarl/insert_budget" ;;
     replay) echo "cimarl/transitions cimarl/sample_requests" ;;
-    learner) echo "cimarl/sample_batches cimarl/status" ;;
+    learner) echo "cimarl/sample_batches cimarl/status cimarl/worker_progress" ;;
     launcher) echo "cimarl/status" ;;
     observer) echo "$topics" ;;
   esac

@@ -10,7 +10,7 @@ target_link_libraries(cimarl_service_context PUBLIC cimarl_algorithm_info cimarl
 # The three roles.
 cimarl_library(cimarl_replay_service replay_service.cc)
 target_link_libraries(cimarl_replay_service PUBLIC cimarl_service_context cimarl_replay)
-cimarl_library(cimarl_rollout_service rollout_service.cc insert_budget_gate.cc)
+cimarl_library(cimarl_rollout_service rollout_service.cc)
 target_link_libraries(cimarl_rollout_service PUBLIC cimarl_service_context cimarl_actor
                       cimarl_tensorboard)
 cimarl_library(cimarl_learner_service learner_service.cc)

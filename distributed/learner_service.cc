@@ -30,11 +30,13 @@ LearnerService::LearnerService(const ServiceContext& ctx, const dds::Participant
       batches_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kSampleBatches)),
       weights_writer_(participant),
       status_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kStatus)),
+      progress_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kWorkerProgress)),
       status_(ctx, participant, "learner", options_.instance_id),
       waitset_(participant) {
   if (options_.learner_id == 0) options_.learner_id = static_cast<uint32_t>(::getpid());
   waitset_.attach(batches_reader_);
   waitset_.attach(status_reader_);
+  waitset_.attach(progress_reader_);
   const size_t round = static_cast<size_t>(ctx_.batches_per_round);
   const size_t capacity = 2 * round + static_cast<size_t>(ctx_.cfg.replay().prefetch_batches());
   const size_t slot_floats =
@@ -181,17 +183,27 @@ void LearnerService::on_status(const cimarl_msg_Status& msg) {
   if (std::string(msg.role) == "replay") {
     replay_size_ = msg.replay_size;
     replay_dropped_ = total_drops(msg);
+  }
+}
+
+// The workers' episode counts come from cimarl/worker_progress only (under --secure, only
+// the worker role may write it: deploy/make-security.sh), never from a Status.
+void LearnerService::on_progress(const cimarl_msg_WorkerProgress& msg) {
+  const dds::DropReason reason =
+      dds::validate(msg, ctx_.identity, static_cast<uint32_t>(ctx_.metric_names.size()));
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(reason, "topic cimarl/worker_progress, worker " + std::to_string(msg.worker_id));
     return;
   }
-  if (std::string(msg.role) != "worker") return;
-  const std::pair<uint64_t, int64_t> key{msg.instance_id, msg.process_id};
+  const std::pair<uint64_t, int64_t> key{msg.worker_id, msg.process_id};
   auto it = workers_.find(key);
   if (it == workers_.end()) {
     const size_t limit = static_cast<size_t>(ctx_.cfg.limits().max_worker_reports());
     if (workers_.size() >= limit) {  // refused, not evicted: the episode sums stay exact
       drops_.count(dds::DropReason::kOverLimit,
-                   "topic cimarl/status, worker " + std::to_string(msg.instance_id) + " pid " +
-                       std::to_string(msg.process_id) + ": " + std::to_string(workers_.size()) +
+                   "topic cimarl/worker_progress, worker " + std::to_string(msg.worker_id) +
+                       " pid " + std::to_string(msg.process_id) + ": " +
+                       std::to_string(workers_.size()) +
                        " worker processes known already (limits.max_worker_reports)");
       return;
     }
@@ -232,9 +244,10 @@ int LearnerService::poll(std::chrono::nanoseconds wait) {
   auto take_all = [this] {
     size_t n = 0;
     for (;;) {
-      const size_t k = batches_reader_.take([this](const cimarl_msg_SampleBatch& m) {
-        on_batch(m);
-      }) + status_reader_.take([this](const cimarl_msg_Status& m) { on_status(m); });
+      const size_t k =
+          batches_reader_.take([this](const cimarl_msg_SampleBatch& m) { on_batch(m); }) +
+          status_reader_.take([this](const cimarl_msg_Status& m) { on_status(m); }) +
+          progress_reader_.take([this](const cimarl_msg_WorkerProgress& m) { on_progress(m); });
       n += k;
       if (k == 0) return n;
     }

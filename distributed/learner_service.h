@@ -3,7 +3,8 @@
 // files of `cimarl train`, so `cimarl eval RUN_DIR` works) and resumes from the latest one.
 // Runs in its own process (`cimarl learner`) or beside the other roles in one (tests).
 // The algorithm, its schedules, files and resume are a TrainingDriver's
-// (driver/training_driver.h), as in `cimarl train`, on the episode count the workers report.
+// (driver/training_driver.h), as in `cimarl train`, on the episode count the workers report
+// (cimarl/worker_progress).
 #pragma once
 
 #include <atomic>
@@ -82,6 +83,7 @@ class LearnerService {
   void ensure_requests();
   void on_batch(const cimarl_msg_SampleBatch& msg);
   void on_status(const cimarl_msg_Status& msg);
+  void on_progress(const cimarl_msg_WorkerProgress& msg);
   void update_round();
   void log_metrics();
   // The status counters as TensorBoard system/ scalars (tb/learner/), then a flush.
@@ -96,7 +98,8 @@ class LearnerService {
   dds::Writer<cimarl_msg_SampleRequest> requests_writer_;
   dds::Reader<cimarl_msg_SampleBatch> batches_reader_;
   dds::Writer<cimarl_msg_PolicyWeights> weights_writer_;
-  dds::Reader<cimarl_msg_Status> status_reader_;
+  dds::Reader<cimarl_msg_Status> status_reader_;            // replay's (telemetry for its own)
+  dds::Reader<cimarl_msg_WorkerProgress> progress_reader_;  // the workers' (control)
   StatusPublisher status_;
   ReaderWaitSet waitset_;
   dds::DropCounter drops_{"learner"};

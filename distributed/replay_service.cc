@@ -17,7 +17,7 @@ namespace cimarl {
 namespace {
 
 constexpr int kServeWriteAttempts = 3;
-constexpr double kBudgetStatusMinPeriodS = 0.002;
+constexpr double kBudgetMinPeriodS = 0.002;
 constexpr double kWorkerReportPeriodS = 1.0;
 
 // Wall clock, so that a test can line the report up with its own clock.
@@ -34,6 +34,7 @@ ReplayService::ReplayService(const ServiceContext& ctx, const dds::Participant& 
       transitions_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kTransitions)),
       requests_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kSampleRequests)),
       batches_writer_(participant),
+      budget_writer_(participant),
       status_(ctx, participant, "replay", options_.instance_id),
       waitset_(participant),
       buffer_(ctx.layout, ctx.cfg.train().replay_capacity()),
@@ -197,10 +198,7 @@ void ReplayService::serve() {
   }
   if (status_.message().busy) status_.set_busy(false);  // sent with the next status
   // Workers waiting for insert budget learn of it at once, not at the next heartbeat.
-  if (served_any && monotonic_seconds() - last_budget_status_s_ > kBudgetStatusMinPeriodS) {
-    publish_status();
-    last_budget_status_s_ = monotonic_seconds();
-  }
+  if (served_any && monotonic_seconds() - last_budget_s_ > kBudgetMinPeriodS) publish_budget();
 }
 
 size_t ReplayService::poll(std::chrono::nanoseconds wait) {
@@ -220,7 +218,18 @@ size_t ReplayService::poll(std::chrono::nanoseconds wait) {
   return handled;
 }
 
+void ReplayService::publish_budget() {
+  cimarl_msg_InsertBudget b{};
+  b.run_id = const_cast<char*>(ctx_.identity.run_id.c_str());
+  b.fingerprint = ctx_.identity.fingerprint;
+  b.instance_id = options_.instance_id;
+  b.budget = compute_insert_budget();
+  budget_writer_.write(b);  // KEEP_LAST 1: a newer one replaces it, nothing waits
+  last_budget_s_ = monotonic_seconds();
+}
+
 void ReplayService::publish_status() {
+  publish_budget();
   cimarl_msg_Status& s = status_.message();
   s.transitions_stored = static_cast<uint64_t>(buffer_.total_added());
   s.transition_gaps = sequences_.gaps();

@@ -75,12 +75,15 @@ class ReplayService {
   void serve();
   uint64_t batches_allowed() const;  // by the rate limiter, for what is stored now
   uint64_t compute_insert_budget() const;
+  // The insert budget on cimarl/insert_budget (control; Status carries a copy for launch).
+  void publish_budget();
 
   ServiceContext ctx_;
   ReplayServiceOptions options_;
   dds::Reader<cimarl_msg_TransitionBatch> transitions_reader_;
   dds::Reader<cimarl_msg_SampleRequest> requests_reader_;
   dds::Writer<cimarl_msg_SampleBatch> batches_writer_;
+  dds::Writer<cimarl_msg_InsertBudget> budget_writer_;
   StatusPublisher status_;
   ReaderWaitSet waitset_;
   ReplayBuffer buffer_;
@@ -96,7 +99,7 @@ class ReplayService {
   uint64_t batches_credit_offset_ = 0;  // batches the limiter allowed before a restore
   uint64_t dropped_requests_ = 0;
   double last_snapshot_s_ = 0;
-  double last_budget_status_s_ = 0;
+  double last_budget_s_ = 0;
   double last_status_s_ = 0;
   double last_worker_report_s_ = 0;
 };

@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <numeric>
-#include <optional>
 #include <stdexcept>
 #include <string>
+
+#include <unistd.h>
 
 #include <spdlog/spdlog.h>
 
@@ -29,11 +30,11 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
       options_(options),
       transitions_writer_(participant),
       weights_reader_(participant),
-      status_reader_(participant, reader_options(ctx.cfg, dds::TopicKind::kStatus)),
+      budget_reader_(participant),
+      progress_writer_(participant),
       status_(ctx, participant, "worker", options.worker_id),
       waitset_(participant),
-      drops_("worker " + std::to_string(options.worker_id)),
-      budget_gate_(status_reader_, transitions_writer_, drops_, options.replay_match_grace_s) {
+      drops_("worker " + std::to_string(options.worker_id)) {
   sim::EnvOptions eo = sim::env_options(ctx_.cfg);
   // Worker 0's first incarnation draws the episodes of the single-process trainer.
   eo.stream_base = streams::env_base(options_.worker_id, options_.incarnation);
@@ -59,7 +60,7 @@ RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant
   pending_rows_.resize(capacity * ctx_.layout.row_width());
   next_weights_.resize(worker_->policy().num_params());
   waitset_.attach(weights_reader_);
-  waitset_.attach(status_reader_);
+  waitset_.attach(budget_reader_);
   if (!options_.run_dir.empty()) {
     tensorboard_ = std::make_unique<EventFileWriter>(options_.run_dir + "/tb/worker" +
                                                      std::to_string(options_.worker_id));
@@ -85,12 +86,15 @@ void RolloutService::on_weights(const cimarl_msg_PolicyWeights& msg,
   ++weights_received_;
 }
 
-void RolloutService::on_status(const cimarl_msg_Status& msg, const dds_sample_info_t& info) {
-  if (!accept_status(ctx_, msg, drops_)) return;
-  // Only the replay service this worker sends to sets its budget (insert_budget_gate.h).
-  if (const std::optional<uint64_t> budget = budget_gate_.offer(msg, info, monotonic_seconds())) {
-    set_budget(*budget);
+// Only replay writes cimarl/insert_budget (under --secure, only the replay role may:
+// deploy/make-security.sh); a Status, whoever writes it, sets nothing.
+void RolloutService::on_budget(const cimarl_msg_InsertBudget& msg) {
+  const dds::DropReason reason = dds::validate(msg, ctx_.identity);
+  if (reason != dds::DropReason::kNone) {
+    drops_.count(reason, "topic cimarl/insert_budget, replay " + std::to_string(msg.instance_id));
+    return;
   }
+  set_budget(msg.budget);
 }
 
 void RolloutService::set_budget(uint64_t budget) {
@@ -103,13 +107,7 @@ void RolloutService::take_messages() {
   weights_reader_.take([this](const cimarl_msg_PolicyWeights& m, const dds_sample_info_t& info) {
     on_weights(m, info);
   });
-  status_reader_.take(
-      [this](const cimarl_msg_Status& m, const dds_sample_info_t& info) { on_status(m, info); });
-  if (budget_gate_.holding()) {
-    if (const std::optional<uint64_t> budget = budget_gate_.recheck(monotonic_seconds())) {
-      set_budget(*budget);
-    }
-  }
+  budget_reader_.take([this](const cimarl_msg_InsertBudget& m) { on_budget(m); });
   if (weights_waiting_) {  // between steps: the next step acts with the new actors
     worker_->set_policy(next_weights_, next_version_);
     weights_waiting_ = false;
@@ -203,6 +201,20 @@ void RolloutService::recent_metric_means(double* out) const {
 
 bool RolloutService::flush(const std::atomic<bool>& stop) { return publish_pending(stop, 0); }
 
+void RolloutService::publish_progress() {
+  cimarl_msg_WorkerProgress p{};
+  p.run_id = const_cast<char*>(ctx_.identity.run_id.c_str());
+  p.fingerprint = ctx_.identity.fingerprint;
+  p.worker_id = options_.worker_id;
+  p.process_id = static_cast<int32_t>(::getpid());
+  p.episodes = episodes_;
+  p.env_steps = env_steps_;
+  p.policy_version = worker_->policy().version();
+  p.episode_return = mean(recent_return_);
+  p.episode_metrics = dds::borrow_sequence(status_metrics_.data(), status_metrics_.size());
+  progress_writer_.write(p);  // KEEP_LAST 1 per process: the next one replaces it
+}
+
 void RolloutService::publish_status() {
   cimarl_msg_Status& s = status_.message();
   s.env_steps = env_steps_;
@@ -216,6 +228,7 @@ void RolloutService::publish_status() {
   s.episode_metrics = dds::borrow_sequence(status_metrics_.data(), status_metrics_.size());
   fill_drops(drops_, s);
   status_.publish();
+  publish_progress();  // after recent_metric_means: the same means
   last_status_s_ = monotonic_seconds();
   write_scalars();
 }

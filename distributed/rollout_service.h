@@ -16,7 +16,6 @@
 #include "common/dds/messages.h"
 #include "common/dds/validation.h"
 #include "common/tensorboard/event_writer.h"
-#include "distributed/insert_budget_gate.h"
 #include "distributed/service_context.h"
 
 namespace cimarl {
@@ -27,9 +26,6 @@ struct RolloutServiceOptions {
   // Pause while replay's insert budget is used up (replay.max_unserved_rounds).
   bool follow_insert_budget = true;
   std::string run_dir;  // TensorBoard events into <run_dir>/tb/worker<id>/; empty: no files
-  // A Status of role replay from a writer not (yet) seen reading this worker's transitions is
-  // held this long for discovery to show the match, then refused (insert_budget_gate.h).
-  double replay_match_grace_s = 2.0;
   // Episodes after which the worker stops stepping (it publishes what it holds and goes on
   // reporting its Status until stopped); -1: no limit. Episodes end a step at a time, so with
   // rollout.envs > 1 it may end up to envs - 1 over.
@@ -58,7 +54,7 @@ class RolloutService {
 
   // Steps and publishes until `stop`, then publishes what is pending.
   void run(const std::atomic<bool>& stop);
-  // Takes new weights and statuses, then either steps the envs once or (no weights yet, no
+  // Takes new weights and insert budgets, then either steps the envs once or (no weights yet, no
   // replay, no budget) waits up to `wait`; a publish that timed out (back pressure) returns
   // at once, to be tried again on the next call. Returns true if it stepped.
   bool poll(std::chrono::nanoseconds wait, const std::atomic<bool>& stop);
@@ -72,8 +68,9 @@ class RolloutService {
  private:
   void take_messages();
   void on_weights(const cimarl_msg_PolicyWeights& msg, const dds_sample_info_t& info);
-  void on_status(const cimarl_msg_Status& msg, const dds_sample_info_t& info);
+  void on_budget(const cimarl_msg_InsertBudget& msg);
   void set_budget(uint64_t budget);
+  void publish_progress();
   bool may_publish(uint32_t rows) const;
   // Means of each metric over the recent episodes into out[metric].
   void recent_metric_means(double* out) const;
@@ -90,11 +87,13 @@ class RolloutService {
   std::unique_ptr<RolloutWorker> worker_;
   dds::Writer<cimarl_msg_TransitionBatch> transitions_writer_;
   dds::Reader<cimarl_msg_PolicyWeights> weights_reader_;
-  dds::Reader<cimarl_msg_Status> status_reader_;
+  // Control: replay's insert budget in, this process's progress out (the learner's schedule);
+  // Status is telemetry only.
+  dds::Reader<cimarl_msg_InsertBudget> budget_reader_;
+  dds::Writer<cimarl_msg_WorkerProgress> progress_writer_;
   StatusPublisher status_;
   ReaderWaitSet waitset_;
   dds::DropCounter drops_;
-  InsertBudgetGate budget_gate_;
 
   // Rows stepped and not yet published; each step writes its rows after the pending ones and
   // the TransitionBatch borrows them: no copy before serialisation.

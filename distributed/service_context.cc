@@ -74,9 +74,11 @@ dds::EndpointOptions reader_options(const config::ExperimentConfig& cfg, dds::To
       o.reader_max_samples = l.batches_reader_samples();
       break;
     case dds::TopicKind::kStatus:
+    case dds::TopicKind::kWorkerProgress:  // one instance per worker process
       o.reader_max_instances = l.status_reader_instances();
       break;
     case dds::TopicKind::kPolicyWeights:
+    case dds::TopicKind::kInsertBudget:
       break;
   }
   return o;

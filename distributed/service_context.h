@@ -66,7 +66,6 @@ inline constexpr StatusDropField kStatusDropFields[] = {
     {dds::DropReason::kBadChecksum, &cimarl_msg_Status::dropped_bad_checksum},
     {dds::DropReason::kOutOfRange, &cimarl_msg_Status::dropped_out_of_range},
     {dds::DropReason::kOverLimit, &cimarl_msg_Status::dropped_over_limit},
-    {dds::DropReason::kNotReplay, &cimarl_msg_Status::dropped_not_replay},
     {dds::DropReason::kOlderWire, &cimarl_msg_Status::dropped_older_wire},
 };
 static_assert(std::size(kStatusDropFields) + 1 == dds::kDropReasonCount,

@@ -18,6 +18,10 @@ const char* topic_name(TopicKind kind) {
       return "cimarl/policy_weights";
     case TopicKind::kStatus:
       return "cimarl/status";
+    case TopicKind::kInsertBudget:
+      return "cimarl/insert_budget";
+    case TopicKind::kWorkerProgress:
+      return "cimarl/worker_progress";
   }
   return "cimarl/unknown";
 }
@@ -56,8 +60,13 @@ QosPtr make_qos(TopicKind kind, const EndpointOptions& options) {
       dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
       break;
     case TopicKind::kPolicyWeights:
+    case TopicKind::kInsertBudget:  // the latest value; a worker that joins gets it at once
       dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 1);
       dds_qset_durability(qos.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+      break;
+    case TopicKind::kWorkerProgress:  // the latest per worker process
+      dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 1);
+      dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
       break;
     case TopicKind::kStatus:
       dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, options.status_depth);
@@ -80,7 +89,12 @@ QosPtr make_reader_qos(TopicKind kind, const EndpointOptions& options) {
       dds_qset_resource_limits(qos.get(), options.reader_max_instances * options.status_depth,
                                options.reader_max_instances, options.status_depth);
       break;
+    case TopicKind::kWorkerProgress:
+      dds_qset_resource_limits(qos.get(), options.reader_max_instances,
+                               options.reader_max_instances, 1);
+      break;
     case TopicKind::kPolicyWeights:  // keyless KEEP_LAST 1: one sample
+    case TopicKind::kInsertBudget:
       break;
   }
   return qos;

@@ -7,10 +7,14 @@
 // | cimarl/sample_batches  | SampleBatch     | reliable, KEEP_ALL, volatile                     |
 // | cimarl/policy_weights  | PolicyWeights   | reliable, KEEP_LAST 1, TRANSIENT_LOCAL           |
 // | cimarl/status          | Status          | reliable, KEEP_LAST status_depth per (role, id)  |
+// | cimarl/insert_budget   | InsertBudget    | reliable, KEEP_LAST 1, TRANSIENT_LOCAL           |
+// | cimarl/worker_progress | WorkerProgress  | reliable, KEEP_LAST 1 per (worker id, pid)       |
+// Status is telemetry; insert_budget (written by replay) and worker_progress (by the workers)
+// are control, each of one writing role.
 // KEEP_ALL writers block up to max_blocking_time when readers lag, then report a timeout.
 // Readers have resource limits (EndpointOptions): a KEEP_ALL reader holds at most
 // reader_max_samples untaken samples (beyond, reliable writers wait: back pressure), a status
-// reader at most reader_max_instances (role, id) instances.
+// or progress reader at most reader_max_instances instances.
 // Names carry nothing machine-specific; runs sharing a domain are told apart by run_id.
 #pragma once
 
@@ -24,7 +28,15 @@
 
 namespace cimarl::dds {
 
-enum class TopicKind { kTransitions, kSampleRequests, kSampleBatches, kPolicyWeights, kStatus };
+enum class TopicKind {
+  kTransitions,
+  kSampleRequests,
+  kSampleBatches,
+  kPolicyWeights,
+  kStatus,
+  kInsertBudget,
+  kWorkerProgress,
+};
 
 const char* topic_name(TopicKind kind);
 
@@ -79,6 +91,16 @@ template <>
 struct TopicTraits<cimarl_msg_Status> {
   static constexpr TopicKind kKind = TopicKind::kStatus;
   static const dds_topic_descriptor_t* descriptor() { return &cimarl_msg_Status_desc; }
+};
+template <>
+struct TopicTraits<cimarl_msg_InsertBudget> {
+  static constexpr TopicKind kKind = TopicKind::kInsertBudget;
+  static const dds_topic_descriptor_t* descriptor() { return &cimarl_msg_InsertBudget_desc; }
+};
+template <>
+struct TopicTraits<cimarl_msg_WorkerProgress> {
+  static constexpr TopicKind kKind = TopicKind::kWorkerProgress;
+  static const dds_topic_descriptor_t* descriptor() { return &cimarl_msg_WorkerProgress_desc; }
 };
 
 }  // namespace cimarl::dds

@@ -31,8 +31,6 @@ const char* drop_reason_name(DropReason reason) {
       return "out_of_range";
     case DropReason::kOverLimit:
       return "over_limit";
-    case DropReason::kNotReplay:
-      return "not_replay";
     case DropReason::kOlderWire:
       return "older_wire";
   }
@@ -44,9 +42,7 @@ bool is_foreign(DropReason reason) {
          reason == DropReason::kOlderWire;
 }
 
-bool is_refusal(DropReason reason) {
-  return reason == DropReason::kOverLimit || reason == DropReason::kNotReplay;
-}
+bool is_refusal(DropReason reason) { return reason == DropReason::kOverLimit; }
 
 std::string describe_experiment(const ExperimentDescription& e) {
   std::ostringstream s;
@@ -273,12 +269,43 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint3
                              msg.policy_lag_max,
                              msg.dropped_out_of_range,
                              msg.dropped_over_limit,
-                             msg.dropped_not_replay,
                              msg.dropped_older_wire};
   for (const uint64_t c : counts) {
     if (c >= kMaxCount) return DropReason::kOutOfRange;
   }
   if (msg.wait_fraction < 0 || msg.wait_fraction > 1) return DropReason::kOutOfRange;
+  return DropReason::kNone;
+}
+
+DropReason validate(const cimarl_msg_InsertBudget& msg, const RunIdentity& self) {
+  if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
+      r != DropReason::kNone) {
+    return r;
+  }
+  if (msg.budget >= kMaxCount) return DropReason::kOutOfRange;
+  return DropReason::kNone;
+}
+
+DropReason validate(const cimarl_msg_WorkerProgress& msg, const RunIdentity& self,
+                    uint32_t n_metrics) {
+  if (const DropReason r = check_identity(msg.run_id, msg.fingerprint, self);
+      r != DropReason::kNone) {
+    return r;
+  }
+  if (msg.episode_metrics._length > 0 && msg.episode_metrics._buffer == nullptr) {
+    return DropReason::kBadSize;
+  }
+  if (msg.episode_metrics._length != 0 && msg.episode_metrics._length != n_metrics) {
+    return DropReason::kBadSize;
+  }
+  if (!std::isfinite(msg.episode_return)) return DropReason::kNonFinite;
+  for (uint32_t i = 0; i < msg.episode_metrics._length; ++i) {
+    if (!std::isfinite(msg.episode_metrics._buffer[i])) return DropReason::kNonFinite;
+  }
+  if (msg.worker_id > streams::kMaxWorkerId || msg.episodes >= kMaxCount ||
+      msg.env_steps >= kMaxCount || msg.policy_version >= kMaxCount) {
+    return DropReason::kOutOfRange;
+  }
   return DropReason::kNone;
 }
 
@@ -305,9 +332,7 @@ uint64_t DropCounter::malformed() const {
          count_of(DropReason::kBadChecksum) + count_of(DropReason::kOutOfRange);
 }
 
-uint64_t DropCounter::refused() const {
-  return count_of(DropReason::kOverLimit) + count_of(DropReason::kNotReplay);
-}
+uint64_t DropCounter::refused() const { return count_of(DropReason::kOverLimit); }
 
 uint64_t DropCounter::total() const { return foreign() + malformed() + refused(); }
 

@@ -26,16 +26,16 @@ enum class DropReason {
   kOutOfRange,           // a value no honest sender makes: an action outside [0, 1], a
                          // terminal flag other than 0 or 1, a request larger than the limits
   kOverLimit,            // would grow a bounded table or queue past its limit (config limits.*)
-  kNotReplay,            // an insert budget from a Status that is not the replay's (worker)
   kOlderWire,            // same run and experiment, from a build of the previous wire version
 };
-constexpr size_t kDropReasonCount = 10;
+constexpr size_t kDropReasonCount = 9;
 
 // The version of the wire types (idl/cimarl.idl), hashed into every fingerprint from 2 on,
 // so that peers of another version never take each other's messages. 1: builds before
 // issue 20 (Status with dropped_malformed, dropped_foreign and policy_lag, no wire field in
-// the fingerprint); 2: those fields gone, dropped_older_wire added.
-inline constexpr uint32_t kWireVersion = 2;
+// the fingerprint); 2: those fields gone, dropped_older_wire added; 3: control apart from
+// telemetry (InsertBudget, WorkerProgress), Status without dropped_not_replay.
+inline constexpr uint32_t kWireVersion = 3;
 
 // Limits of one SampleRequest (the learner asks for prefetch_batches rounds of one batch per
 // agent, batch_size transitions each; these are far above any config and bound the work one
@@ -50,8 +50,8 @@ constexpr float kActionRangeSlack = 1e-3f;
 constexpr uint64_t kMaxCount = uint64_t{1} << 48;
 
 const char* drop_reason_name(DropReason reason);  // "foreign_run", "bad_size", ...
-// foreign_run, fingerprint_mismatch and older_wire count as "foreign"; over_limit and
-// not_replay as "refused" (well-formed, but not taken); the rest as "malformed".
+// foreign_run, fingerprint_mismatch and older_wire count as "foreign"; over_limit as
+// "refused" (well-formed, but not taken); the rest as "malformed".
 bool is_foreign(DropReason reason);
 bool is_refusal(DropReason reason);
 
@@ -118,6 +118,12 @@ DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self);
 // at most streams::kMaxWorkerId), every count below kMaxCount, wait_fraction finite and in
 // [0, 1].
 DropReason validate(const cimarl_msg_Status& msg, const RunIdentity& self, uint32_t n_metrics);
+// Budget below kMaxCount.
+DropReason validate(const cimarl_msg_InsertBudget& msg, const RunIdentity& self);
+// worker_id at most streams::kMaxWorkerId, counts below kMaxCount, episode_return and
+// episode_metrics finite, episode_metrics empty or `n_metrics` long.
+DropReason validate(const cimarl_msg_WorkerProgress& msg, const RunIdentity& self,
+                    uint32_t n_metrics);
 // The roles that publish a Status in a run.
 constexpr const char* kStatusRoles[] = {"worker", "replay", "learner", "launcher"};
 
@@ -130,7 +136,7 @@ class DropCounter {
   uint64_t count_of(DropReason reason) const { return counts_[static_cast<size_t>(reason)]; }
   uint64_t foreign() const;    // foreign_run + fingerprint_mismatch + older_wire
   uint64_t malformed() const;  // bad_size + non_finite + bad_checksum + out_of_range
-  uint64_t refused() const;    // over_limit + not_replay
+  uint64_t refused() const;    // over_limit
   uint64_t total() const;      // every reason
 
  private:

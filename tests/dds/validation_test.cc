@@ -238,9 +238,9 @@ TEST(DdsValidation, StatusFieldsInRange) {
   st.episodes = kMaxCount;
   EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
   st.episodes = 0;
-  st.dropped_not_replay = ~uint64_t{0};
+  st.dropped_older_wire = ~uint64_t{0};
   EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
-  st.dropped_not_replay = 0;
+  st.dropped_older_wire = 0;
   st.wait_fraction = 1.5;
   EXPECT_EQ(validate(st, kSelf, 2), DropReason::kOutOfRange);
   st.wait_fraction = std::nan("");
@@ -249,19 +249,74 @@ TEST(DdsValidation, StatusFieldsInRange) {
   EXPECT_EQ(validate(st, kSelf, 2), DropReason::kNone);
 }
 
+TEST(DdsValidation, InsertBudgetIdentityAndRange) {
+  const RunIdentity self = make_run_identity("run-a", {"simple_spread", 3, 18, 5, "maddpg"});
+  std::string run_id = "run-a";
+  cimarl_msg_InsertBudget b{};
+  b.run_id = run_id.data();
+  b.fingerprint = self.fingerprint;
+  b.budget = 300;
+  EXPECT_EQ(validate(b, self), DropReason::kNone);
+  b.budget = kMaxCount;
+  EXPECT_EQ(validate(b, self), DropReason::kOutOfRange);
+  b.budget = 300;
+  b.fingerprint = self.older_wire_fingerprint;
+  EXPECT_EQ(validate(b, self), DropReason::kOlderWire);
+  b.fingerprint = self.fingerprint + 1;
+  EXPECT_EQ(validate(b, self), DropReason::kFingerprintMismatch);
+  std::string other = "run-b";
+  b.fingerprint = self.fingerprint;
+  b.run_id = other.data();
+  EXPECT_EQ(validate(b, self), DropReason::kForeignRun);
+}
+
+TEST(DdsValidation, WorkerProgressIdentitySizesAndRange) {
+  const RunIdentity self = make_run_identity("run-a", {"simple_spread", 3, 18, 5, "maddpg"});
+  std::string run_id = "run-a";
+  std::vector<double> metrics = {0.5, 1.0};
+  cimarl_msg_WorkerProgress p{};
+  p.run_id = run_id.data();
+  p.fingerprint = self.fingerprint;
+  p.worker_id = 3;
+  p.process_id = 1234;
+  p.episodes = 10;
+  p.env_steps = 250;
+  p.episode_metrics = borrow_sequence(metrics.data(), metrics.size());
+  EXPECT_EQ(validate(p, self, 2), DropReason::kNone);
+  EXPECT_EQ(validate(p, self, 3), DropReason::kBadSize);
+  p.episode_metrics = {};
+  EXPECT_EQ(validate(p, self, 3), DropReason::kNone);  // none yet
+  p.episode_metrics = borrow_sequence(metrics.data(), metrics.size());
+  metrics[1] = std::nan("");
+  EXPECT_EQ(validate(p, self, 2), DropReason::kNonFinite);
+  metrics[1] = 1.0;
+  p.episode_return = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(validate(p, self, 2), DropReason::kNonFinite);
+  p.episode_return = -3;
+  p.worker_id = 65536;  // worker ids are at most 65,535 (common/random_streams.h)
+  EXPECT_EQ(validate(p, self, 2), DropReason::kOutOfRange);
+  p.worker_id = 3;
+  p.episodes = kMaxCount;
+  EXPECT_EQ(validate(p, self, 2), DropReason::kOutOfRange);
+  p.episodes = 10;
+  p.env_steps = kMaxCount;
+  EXPECT_EQ(validate(p, self, 2), DropReason::kOutOfRange);
+  p.env_steps = 250;
+  p.fingerprint = self.older_wire_fingerprint;
+  EXPECT_EQ(validate(p, self, 2), DropReason::kOlderWire);
+}
+
 TEST(DdsValidation, RefusalsAreCountedApart) {
   DropCounter drops("test");
   drops.count(DropReason::kOverLimit, "queue full");
   drops.count(DropReason::kOverLimit, "queue full");
-  drops.count(DropReason::kNotReplay, "budget from a worker");
   drops.count(DropReason::kBadSize, "short");
-  EXPECT_EQ(drops.refused(), 3u);
+  EXPECT_EQ(drops.refused(), 2u);
   EXPECT_EQ(drops.malformed(), 1u);
   EXPECT_EQ(drops.foreign(), 0u);
-  EXPECT_EQ(drops.total(), 4u);
+  EXPECT_EQ(drops.total(), 3u);
   EXPECT_STREQ(drop_reason_name(DropReason::kOverLimit), "over_limit");
-  EXPECT_STREQ(drop_reason_name(DropReason::kNotReplay), "not_replay");
-  EXPECT_TRUE(is_refusal(DropReason::kNotReplay));
+  EXPECT_TRUE(is_refusal(DropReason::kOverLimit));
   EXPECT_FALSE(is_refusal(DropReason::kOutOfRange));
 }
 
@@ -291,19 +346,22 @@ TEST(DdsValidation, FingerprintDependsOnEveryField) {
   EXPECT_NE(f, experiment_fingerprint(changed));
 }
 
-// Builds of the previous wire version (issue 20: Status without dropped_malformed,
-// dropped_foreign and policy_lag) hash the experiment without a wire field; their messages
-// are refused as older_wire, named apart from another experiment's.
+// Builds of the previous wire version (2: control inside Status, issue 20) hash the
+// experiment with wire=2; their messages are refused as older_wire, named apart from another
+// experiment's.
 TEST(DdsValidation, APeerOfThePreviousWireVersionIsRefusedByName) {
   const ExperimentDescription now{"simple_spread", 3, 18, 5, "maddpg"};
   EXPECT_EQ(now.wire_version, kWireVersion);
-  EXPECT_EQ(kWireVersion, 2u);
+  EXPECT_EQ(kWireVersion, 3u);
   EXPECT_EQ(describe_experiment(now),
-            "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg wire=2");
+            "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg wire=3");
   ExperimentDescription older = now;
-  older.wire_version = 1;
-  // What builds of wire version 1 hash (their text had no wire field).
+  older.wire_version = 2;
   EXPECT_EQ(describe_experiment(older),
+            "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg wire=2");
+  ExperimentDescription first = now;
+  first.wire_version = 1;  // builds of wire version 1 had no wire field
+  EXPECT_EQ(describe_experiment(first),
             "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg");
   const RunIdentity self = make_run_identity("run-a", now);
   EXPECT_EQ(self.fingerprint, experiment_fingerprint(now));

@@ -165,7 +165,7 @@ TEST_F(Board, SourcesPastTheLimitAreRefusedAndCounted) {
 TEST_F(Board, DropsAndSecurityRefusalsAreSummedWithLaunchsOwn) {
   Status replay("replay", 0, 100);
   replay.msg.dropped_bad_size = 2;
-  replay.msg.dropped_not_replay = 1;
+  replay.msg.dropped_over_limit = 1;
   replay.msg.security_handshakes_refused = 3;
   board_.record(replay.get(), 1, refusals_);
   Status w = worker(0, 10, 0, 0);
@@ -175,7 +175,7 @@ TEST_F(Board, DropsAndSecurityRefusalsAreSummedWithLaunchsOwn) {
   refusals_.count(dds::DropReason::kBadSize, "a test's own refusal");
   const StatusLine s = board_.line(2, refusals_, 10, 20);
   EXPECT_EQ(dropped(s, "bad_size"), 8u);
-  EXPECT_EQ(dropped(s, "not_replay"), 1u);
+  EXPECT_EQ(dropped(s, "over_limit"), 1u);
   EXPECT_EQ(dropped(s, "foreign_run"), 0u);
   EXPECT_EQ(s.dropped.size(), std::size(kStatusDropFields));
   EXPECT_EQ(s.security_handshakes_refused, 13u);

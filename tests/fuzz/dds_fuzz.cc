@@ -156,8 +156,28 @@ void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_Status>& out) {
   m.wait_fraction = in.f64();
   m.dropped_out_of_range = in.u64();
   m.dropped_over_limit = in.u64();
-  m.dropped_not_replay = in.u64();
   m.dropped_older_wire = in.u64();
+}
+
+void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_InsertBudget>& out) {
+  const uint8_t flags = in.u8();
+  cimarl_msg_InsertBudget& m = out.msg;
+  read_identity(in, flags, out, m.run_id, m.fingerprint);
+  m.instance_id = in.u64();
+  m.budget = in.u64();
+}
+
+void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_WorkerProgress>& out) {
+  const uint8_t flags = in.u8();
+  cimarl_msg_WorkerProgress& m = out.msg;
+  read_identity(in, flags, out, m.run_id, m.fingerprint);
+  m.worker_id = in.u32();
+  m.process_id = in.get<int32_t>();
+  m.episodes = in.u64();
+  m.env_steps = in.u64();
+  m.policy_version = in.u64();
+  m.episode_return = in.f64();
+  read_sequence(in, flags, fuzz_experiment().n_metrics, out.doubles, m.episode_metrics);
 }
 
 std::string encode_fields(const cimarl_msg_TransitionBatch& m, uint8_t flags) {
@@ -215,7 +235,25 @@ std::string encode_fields(const cimarl_msg_Status& m, uint8_t flags) {
     w.u64(c);
   }
   w.f64(m.wait_fraction).u64(m.dropped_out_of_range).u64(m.dropped_over_limit);
-  w.u64(m.dropped_not_replay).u64(m.dropped_older_wire);
+  w.u64(m.dropped_older_wire);
+  return w.bytes();
+}
+
+std::string encode_fields(const cimarl_msg_InsertBudget& m, uint8_t flags) {
+  FuzzWriter w;
+  w.u8(kModeFields).u8(flags);
+  write_identity(w, flags, m.run_id, m.fingerprint);
+  w.u64(m.instance_id).u64(m.budget);
+  return w.bytes();
+}
+
+std::string encode_fields(const cimarl_msg_WorkerProgress& m, uint8_t flags) {
+  FuzzWriter w;
+  w.u8(kModeFields).u8(flags);
+  write_identity(w, flags, m.run_id, m.fingerprint);
+  w.u32(m.worker_id).put<int32_t>(m.process_id).u64(m.episodes).u64(m.env_steps);
+  w.u64(m.policy_version).f64(m.episode_return);
+  write_sequence(w, flags, m.episode_metrics);
   return w.bytes();
 }
 

@@ -62,6 +62,8 @@ void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_SampleBatch>& out);
 void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_SampleRequest>& out);
 void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_PolicyWeights>& out);
 void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_Status>& out);
+void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_InsertBudget>& out);
+void read_fields(FuzzReader& in, OwnedMessage<cimarl_msg_WorkerProgress>& out);
 
 // The fields input of a valid message (the seed generator's): `flags` as read_fields takes them.
 std::string encode_fields(const cimarl_msg_TransitionBatch& msg, uint8_t flags);
@@ -69,6 +71,8 @@ std::string encode_fields(const cimarl_msg_SampleBatch& msg, uint8_t flags);
 std::string encode_fields(const cimarl_msg_SampleRequest& msg, uint8_t flags);
 std::string encode_fields(const cimarl_msg_PolicyWeights& msg, uint8_t flags);
 std::string encode_fields(const cimarl_msg_Status& msg, uint8_t flags);
+std::string encode_fields(const cimarl_msg_InsertBudget& msg, uint8_t flags);
+std::string encode_fields(const cimarl_msg_WorkerProgress& msg, uint8_t flags);
 
 // A sample Cyclone decoded from CDR (freed with dds_sample_free), or null if it refused it.
 struct SampleDeleter {

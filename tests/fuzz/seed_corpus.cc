@@ -126,7 +126,7 @@ void message_seeds() {
   }
   {
     std::string experiment =
-        "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg wire=2";
+        "scenario=simple_spread agents=3 obs_dim=18 act_dim=5 algorithm=maddpg wire=3";
     std::string role = "worker";
     const std::vector<double> metrics = {1.5, 0.25};
     cimarl_msg_Status m{};
@@ -148,6 +148,29 @@ void message_seeds() {
     m.episode_metrics = {};
     m.insert_budget = 300;
     seed("status", "fields-replay", encode_fields(m, kAllOwn));
+  }
+  {
+    cimarl_msg_InsertBudget m{};
+    m.run_id = run_id;
+    m.fingerprint = e.identity.fingerprint;
+    m.budget = 300;
+    dds_seeds("insert_budget", m, cimarl_msg_InsertBudget_desc,
+              [&](const auto& x) { return dds::validate(x, e.identity); });
+  }
+  {
+    const std::vector<double> metrics = {1.5, 0.25};
+    cimarl_msg_WorkerProgress m{};
+    m.run_id = run_id;
+    m.fingerprint = e.identity.fingerprint;
+    m.worker_id = 2;
+    m.process_id = 1234;
+    m.episodes = 200;
+    m.env_steps = 5000;
+    m.policy_version = 7;
+    m.episode_return = -12.5;
+    m.episode_metrics = dds::borrow_sequence(metrics.data(), metrics.size());
+    dds_seeds("worker_progress", m, cimarl_msg_WorkerProgress_desc,
+              [&](const auto& x) { return dds::validate(x, e.identity, e.n_metrics); });
   }
 }
 

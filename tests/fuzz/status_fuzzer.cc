@@ -1,4 +1,4 @@
-// The receipt of a Status by the learner, a worker and the launcher (on_status,
+// The receipt of a Status by the learner and the launcher (on_status,
 // take_statuses): validate against the scenario's metric count, then role, counters and
 // the metrics copied.
 #include <cmath>

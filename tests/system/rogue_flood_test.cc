@@ -1,8 +1,9 @@
 // A rogue participant that passes the identity check (this run's id and fingerprint, and
 // well-formed messages) floods every topic past the bounds of config limits.*: many fake
-// worker ids, sample requests, statuses with fake insert budgets and fake worker processes,
-// more samples than the readers hold. The tables stay at their limits, every refusal is
-// counted by reason, and training goes on (docs/distributed.md, Integrity).
+// worker ids, sample requests, fake worker processes (cimarl/worker_progress), statuses with
+// fake insert budgets (a Status steers nothing: the budget is cimarl/insert_budget's, control
+// apart from telemetry), more samples than the readers hold. The tables stay at their limits, every
+// refusal is counted by reason, and training goes on (docs/distributed.md, Integrity).
 //
 // Exact counts: the floods that reach replay arrive before the warm-up, when replay serves
 // nothing, so what it queues and refuses depends on the order of arrival only (one writer:
@@ -74,12 +75,14 @@ struct Rogue {
         requests(p, options()),
         batches(p, options()),
         weights(p, options()),
-        status(p, options()) {}
+        status(p, options()),
+        progress(p, options()) {}
   dds::Writer<cimarl_msg_TransitionBatch> transitions;
   dds::Writer<cimarl_msg_SampleRequest> requests;
   dds::Writer<cimarl_msg_SampleBatch> batches;
   dds::Writer<cimarl_msg_PolicyWeights> weights;
   dds::Writer<cimarl_msg_Status> status;
+  dds::Writer<cimarl_msg_WorkerProgress> progress;
 };
 
 // Writes until accepted (a full reader makes room when its role takes), counting the attempts
@@ -112,6 +115,17 @@ cimarl_msg_Status rogue_status(const ServiceContext& ctx, const char* role, uint
   st.process_id = pid;
   st.insert_budget = insert_budget;
   return st;
+}
+
+cimarl_msg_WorkerProgress rogue_progress(const ServiceContext& ctx, uint32_t worker_id,
+                                         int32_t pid) {
+  cimarl_msg_WorkerProgress p{};
+  p.run_id = const_cast<char*>(ctx.identity.run_id.c_str());
+  p.fingerprint = ctx.identity.fingerprint;
+  p.worker_id = worker_id;
+  p.process_id = pid;
+  p.episodes = 1000;  // would bring the learner's schedule forward if counted
+  return p;
 }
 
 // Every count by reason of `drops`, for messages.
@@ -152,15 +166,14 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
   learner_options.learner_id = kLearnerId;
   learner_options.resend_after = milliseconds(2000);
   LearnerService learner(ctx, participant, learner_options);
-  RolloutServiceOptions worker_options;
-  worker_options.replay_match_grace_s = 0.3;
-  RolloutService worker(ctx, participant, worker_options);
+  RolloutService worker(ctx, participant, {});
   Rogue rogue(rogue_participant);
   ASSERT_TRUE(rogue.transitions.wait_for_readers(1, seconds(5)));
   ASSERT_TRUE(rogue.requests.wait_for_readers(1, seconds(5)));
   ASSERT_TRUE(rogue.batches.wait_for_readers(1, seconds(5)));
   ASSERT_TRUE(rogue.weights.wait_for_readers(1, seconds(5)));
-  ASSERT_TRUE(rogue.status.wait_for_readers(2, seconds(5)));
+  ASSERT_TRUE(rogue.status.wait_for_readers(1, seconds(5)));  // the learner's
+  ASSERT_TRUE(rogue.progress.wait_for_readers(1, seconds(5)));
 
   std::atomic<bool> never{false};
   uint64_t most_pending = 0;  // the most sample requests replay ever held
@@ -246,9 +259,14 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
       q.learner_id = i < 40 ? 1 : 1000 + static_cast<uint32_t>(i - 40);
       must(write_until_taken(rogue.requests, q, nullptr, &abort_flood));
     }
+    // Progress of 30 worker processes (the learner's table holds 8).
+    for (uint32_t i = 0; i < 30; ++i) {
+      must(write_until_taken(rogue.progress, rogue_progress(ctx, 100 + i, 4242), nullptr,
+                             &abort_flood));
+    }
     // Statuses, each of its own instance (none replaces another in a reader's history):
-    // 30 worker processes (the learner's table holds 8), 5 learners and 6 replays with an
-    // insert budget (one with the real replay's id), then many instances of no use.
+    // 30 worker processes (telemetry: no table of the learner's), 5 learners and 6 replays
+    // with an insert budget (one with the real replay's id), then many instances of no use.
     for (uint64_t i = 0; i < 30; ++i) {
       must(write_until_taken(rogue.status, rogue_status(ctx, "worker", 100 + i, 4242, 0),
                              &status_waits, &abort_flood));
@@ -327,10 +345,9 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
     const auto& d = learner.drops();
     return d.count_of(DropReason::kOverLimit) >= 23 && d.count_of(DropReason::kOutOfRange) >= 5;
   };
-  auto worker_counts_in = [&] { return worker.drops().count_of(DropReason::kNotReplay) >= 11; };
   EXPECT_TRUE(drive_until(
       [&] {
-        return learner_counts_in() && worker_counts_in() && !rogue_failed &&
+        return learner_counts_in() && !rogue_failed &&
                learner.counters().updates >= updates_at_flood + 30;
       },
       20))
@@ -356,9 +373,9 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
   EXPECT_EQ(learner.drops().count_of(DropReason::kOutOfRange), 5u) << describe(learner.drops());
   EXPECT_EQ(learner.drops().total(), 28u) << describe(learner.drops());
   EXPECT_EQ(learner.counters().worker_reports, 8u);
-  EXPECT_EQ(worker.drops().count_of(DropReason::kNotReplay), 11u) << describe(worker.drops());
   EXPECT_EQ(worker.drops().count_of(DropReason::kOutOfRange), 3u) << describe(worker.drops());
-  EXPECT_EQ(worker.drops().total(), 14u) << describe(worker.drops());
+  EXPECT_EQ(worker.drops().total(), 3u) << describe(worker.drops());
+  EXPECT_TRUE(worker.counters().has_budget);  // replay's, from cimarl/insert_budget
   EXPECT_NE(worker.counters().insert_budget, kRogueBudget);
   EXPECT_LT(worker.counters().policy_version, dds::kMaxCount);
   EXPECT_EQ(most_pending, 16u);  // reached, never passed
@@ -381,54 +398,59 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
   EXPECT_LT(resident_kb() - rss_before_kb, 64 * 1024);
 }
 
-// Discovery may show the replay's Status writer before its transitions reader: the worker
-// holds that budget (no refusal) and uses it once the reader has matched.
-TEST(SystemRogueFlood, ReplayBudgetBeforeItsReaderMatchedIsHeldThenUsed) {
+// The worker takes its budget from cimarl/insert_budget (replay's topic), the latest one,
+// after the identity check; another run's budget is dropped as foreign_run.
+TEST(SystemRogueFlood, TheBudgetComesFromTheInsertBudgetTopic) {
   config::ExperimentConfig cfg;
   cfg.set_algorithm("maddpg");
   cfg.set_scenario("simple_spread");
-  cfg.mutable_dds()->set_run_id(test_run_id("held_budget"));
+  cfg.mutable_dds()->set_run_id(test_run_id("insert_budget"));
   const ServiceContext ctx = make_service_context(cfg);
   dds::ParticipantOptions po;
   po.domain_id = test_domain(14);
   po.max_participants = 8;
   dds::Participant worker_participant(po);
   dds::Participant replay_participant(po);
-  RolloutServiceOptions options;
-  options.replay_match_grace_s = 10;
-  RolloutService worker(ctx, worker_participant, options);
-  dds::Writer<cimarl_msg_Status> status(replay_participant);
-  ASSERT_TRUE(status.wait_for_readers(1, seconds(5)));
-  ASSERT_EQ(status.write(rogue_status(ctx, "replay", 0, ::getpid(), 777)),
-            dds::WriteResult::kWritten);
-  ASSERT_TRUE(status.wait_for_acks(seconds(2)));
+  RolloutService worker(ctx, worker_participant, {});
+  dds::Writer<cimarl_msg_InsertBudget> budget(replay_participant);
+  ASSERT_TRUE(budget.wait_for_readers(1, seconds(5)));
   std::atomic<bool> never{false};
-  for (int i = 0; i < 20; ++i) worker.poll(milliseconds(5), never);
-  EXPECT_FALSE(worker.counters().has_budget);  // held: no transitions reader there yet
-  EXPECT_EQ(worker.drops().total(), 0u) << describe(worker.drops());
-
-  const dds::Reader<cimarl_msg_TransitionBatch> transitions(replay_participant);
+  auto send = [&](const char* run_id, uint64_t value) {
+    cimarl_msg_InsertBudget b{};
+    b.run_id = const_cast<char*>(run_id);
+    b.fingerprint = ctx.identity.fingerprint;
+    b.budget = value;
+    ASSERT_EQ(budget.write(b), dds::WriteResult::kWritten);
+    ASSERT_TRUE(budget.wait_for_acks(seconds(2)));
+  };
+  send("another-run", 555);
+  // KEEP_LAST 1 on a keyless topic: taken before the next replaces it.
+  const double end0 = monotonic_seconds() + 5;
+  while (worker.drops().total() == 0 && monotonic_seconds() < end0) {
+    worker.poll(milliseconds(5), never);
+  }
+  EXPECT_FALSE(worker.counters().has_budget);
+  send(ctx.identity.run_id.c_str(), 777);
   const double end = monotonic_seconds() + 5;
-  while (!worker.counters().has_budget && monotonic_seconds() < end) {
+  while (worker.counters().insert_budget != 777 && monotonic_seconds() < end) {
     worker.poll(milliseconds(5), never);
   }
   EXPECT_TRUE(worker.counters().has_budget);
   EXPECT_EQ(worker.counters().insert_budget, 777u);
-  // Later statuses of that writer are used at once.
-  ASSERT_EQ(status.write(rogue_status(ctx, "replay", 0, ::getpid(), 778)),
-            dds::WriteResult::kWritten);
+  send(ctx.identity.run_id.c_str(), 778);
   const double end2 = monotonic_seconds() + 5;
   while (worker.counters().insert_budget != 778 && monotonic_seconds() < end2) {
     worker.poll(milliseconds(5), never);
   }
   EXPECT_EQ(worker.counters().insert_budget, 778u);
-  EXPECT_EQ(worker.drops().total(), 0u) << describe(worker.drops());
+  EXPECT_EQ(worker.drops().count_of(DropReason::kForeignRun), 1u) << describe(worker.drops());
+  EXPECT_EQ(worker.drops().total(), 1u) << describe(worker.drops());
 }
 
 // `cimarl launch` keeps at most limits.max_status_sources statuses and writes every refusal
 // into status.jsonl: a rogue's statuses of 10 fake worker processes (3 more fit beside the
-// real replay, learner and worker), 4 with an insert budget from a learner (the worker
-// refuses them), and all counts by reason under `dropped`.
+// real replay, learner and worker), 4 of role learner with an insert budget (which no one
+// takes from a Status), and all counts by reason under `dropped`.
 TEST(SystemRogueFlood, LaunchCountsRefusalsInStatusJsonl) {
   const std::string run = temp_dir("rogue_flood_launch");
   const std::string run_id = test_run_id("rogue_flood_launch");
@@ -460,7 +482,7 @@ TEST(SystemRogueFlood, LaunchCountsRefusalsInStatusJsonl) {
   po.max_participants = 8;
   dds::Participant rogue_participant(po);
   dds::Writer<cimarl_msg_Status> status(rogue_participant, Rogue::options());
-  ASSERT_TRUE(status.wait_for_readers(3, seconds(10)));  // launcher, learner, worker
+  ASSERT_TRUE(status.wait_for_readers(2, seconds(10)));  // launcher, learner
   for (uint64_t i = 0; i < 10; ++i) {
     ASSERT_TRUE(write_until_taken(status, rogue_status(ctx, "worker", 100 + i, 4242, 0)));
   }
@@ -468,17 +490,15 @@ TEST(SystemRogueFlood, LaunchCountsRefusalsInStatusJsonl) {
     ASSERT_TRUE(
         write_until_taken(status, rogue_status(ctx, "learner", 300 + i, 4242, kRogueBudget)));
   }
-  // 7 + 4 statuses refused by launch (6 sources), 4 by the worker.
+  // 7 + 4 statuses refused by launch (6 sources).
   auto dropped = [&](const char* reason) -> int64_t {
     const json s = last_json_line(status_path);
     return s.is_null() ? -1 : s["dropped"][reason].get<int64_t>();
   };
-  EXPECT_TRUE(wait_until([&] { return dropped("over_limit") >= 11 && dropped("not_replay") >= 4; },
-                         seconds(15)))
+  EXPECT_TRUE(wait_until([&] { return dropped("over_limit") >= 11; }, seconds(15)))
       << last_json_line(status_path);
   std::this_thread::sleep_for(milliseconds(1500));  // a further line: the counts stay exact
   EXPECT_EQ(dropped("over_limit"), 11);
-  EXPECT_EQ(dropped("not_replay"), 4);
   ASSERT_EQ(kill(launch.pid(), SIGTERM), 0);
   EXPECT_EQ(launch.wait_exit(seconds(60)), 130);
   const json last = last_json_line(status_path);
@@ -486,7 +506,6 @@ TEST(SystemRogueFlood, LaunchCountsRefusalsInStatusJsonl) {
   EXPECT_GT(last["updates"].get<int64_t>(), before["updates"].get<int64_t>());
   EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
   EXPECT_EQ(last["dropped"]["over_limit"].get<int64_t>(), 11) << last;
-  EXPECT_EQ(last["dropped"]["not_replay"].get<int64_t>(), 4) << last;
   for (const char* reason : {"foreign_run", "fingerprint_mismatch", "bad_size", "non_finite",
                              "bad_checksum", "out_of_range", "older_wire"}) {
     EXPECT_EQ(last["dropped"][reason].get<int64_t>(), 0) << reason;

@@ -32,12 +32,13 @@ enum class Fault { kForeignRun, kFingerprint, kBadSize, kNonFinite, kBadChecksum
 
 struct Rogue {
   explicit Rogue(const dds::Participant& p)
-      : transitions(p), requests(p), batches(p), weights(p), status(p) {}
+      : transitions(p), requests(p), batches(p), weights(p), status(p), budget(p) {}
   dds::Writer<cimarl_msg_TransitionBatch> transitions;
   dds::Writer<cimarl_msg_SampleRequest> requests;
   dds::Writer<cimarl_msg_SampleBatch> batches;
   dds::Writer<cimarl_msg_PolicyWeights> weights;
   dds::Writer<cimarl_msg_Status> status;
+  dds::Writer<cimarl_msg_InsertBudget> budget;
 };
 
 const char* run_of(Fault f, const ServiceContext& ctx) {
@@ -86,7 +87,8 @@ TEST(SystemRogue, MalformedAndForeignMessagesAreDroppedAndCounted) {
   ASSERT_TRUE(rogue.requests.wait_for_readers(1, second));
   ASSERT_TRUE(rogue.batches.wait_for_readers(1, second));
   ASSERT_TRUE(rogue.weights.wait_for_readers(1, second));
-  ASSERT_TRUE(rogue.status.wait_for_readers(2, second));  // learner and worker read status
+  ASSERT_TRUE(rogue.status.wait_for_readers(1, second));  // the learner reads status
+  ASSERT_TRUE(rogue.budget.wait_for_readers(1, second));  // the worker reads insert budgets
 
   std::atomic<bool> never{false};
   auto drive = [&](double seconds) {
@@ -158,13 +160,23 @@ TEST(SystemRogue, MalformedAndForeignMessagesAreDroppedAndCounted) {
     st.run_id = const_cast<char*>(run_of(f, ctx));
     st.fingerprint = fingerprint_of(f, ctx);
     st.experiment = const_cast<char*>("rogue");
-    st.role = const_cast<char*>("replay");  // would set the worker's insert budget if used
+    st.role = const_cast<char*>("replay");
     st.instance_id = 99 + static_cast<uint64_t>(f);
     st.insert_budget = 1u << 30;
     st.episode_return = f == Fault::kNonFinite ? std::nan("") : 0.0;
     ASSERT_EQ(rogue.status.write(st), dds::WriteResult::kWritten);
   }
   ASSERT_TRUE(rogue.weights.wait_for_acks(second));
+  for (const Fault f : {Fault::kForeignRun, Fault::kFingerprint}) {
+    cimarl_msg_InsertBudget b{};
+    b.run_id = const_cast<char*>(run_of(f, ctx));
+    b.fingerprint = fingerprint_of(f, ctx);
+    b.budget = 1u << 30;  // would let the worker run far ahead if used
+    ASSERT_EQ(rogue.budget.write(b), dds::WriteResult::kWritten);
+    // KEEP_LAST 1 on a keyless topic: in the worker's reader, then taken, before the next.
+    ASSERT_TRUE(rogue.budget.wait_for_acks(second));
+    worker.poll(std::chrono::nanoseconds(0), never);
+  }
 
   auto replay_done = [&] {
     const auto& d = replay.drops();
@@ -182,7 +194,7 @@ TEST(SystemRogue, MalformedAndForeignMessagesAreDroppedAndCounted) {
     const auto& d = worker.drops();
     return d.count_of(DropReason::kForeignRun) == 2 &&
            d.count_of(DropReason::kFingerprintMismatch) == 2 &&
-           d.count_of(DropReason::kBadSize) == 1 && d.count_of(DropReason::kNonFinite) == 2 &&
+           d.count_of(DropReason::kBadSize) == 1 && d.count_of(DropReason::kNonFinite) == 1 &&
            d.count_of(DropReason::kBadChecksum) == 1;
   };
   const double deadline = monotonic_seconds() + 10;
@@ -222,6 +234,7 @@ TEST(SystemRogue, MalformedAndForeignMessagesAreDroppedAndCounted) {
   EXPECT_EQ(replay.counters().transition_gaps, 0u);
   EXPECT_EQ(replay.counters().requests, learner.counters().requests_sent);
   EXPECT_NE(worker.counters().policy_version, 999999u);
+  EXPECT_NE(worker.counters().insert_budget, 1u << 30);
   EXPECT_GT(learner.counters().policy_version, version_before);
   const auto& params = learner.algorithm().policy().block();
   for (const float p : params) ASSERT_TRUE(std::isfinite(p));

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "common/config.h"
@@ -39,6 +40,7 @@ using system_testing::launch_argv;
 using system_testing::LaunchProcess;
 using system_testing::temp_dir;
 using system_testing::wait_until;
+using ::testing::HasSubstr;
 
 // Claimed test domains (tests/support/test_domains.h: 20..199, inside the 0..230 that the
 // governance document of deploy/make-security.sh covers); keys 10..15 are this file's.
@@ -224,11 +226,70 @@ TEST_F(SystemSecure, MemberWithoutPublishPermissionCannotWriteTransitions) {
   EXPECT_THROW(dds::Writer<cimarl_msg_TransitionBatch> w(observer), dds::DdsError);
   EXPECT_THROW(dds::Writer<cimarl_msg_PolicyWeights> w(observer), dds::DdsError);
   EXPECT_THROW(dds::Writer<cimarl_msg_Status> w(observer), dds::DdsError);
+  EXPECT_THROW(dds::Writer<cimarl_msg_InsertBudget> w(observer), dds::DdsError);
+  EXPECT_THROW(dds::Writer<cimarl_msg_WorkerProgress> w(observer), dds::DdsError);
   std::this_thread::sleep_for(milliseconds(300));
   EXPECT_EQ(run.stop(), 130);
   const json last = run.status();
   ASSERT_FALSE(last.is_null());
   EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
+}
+
+// The message of the DdsError that creating a writer of T on `p` throws; "" if none.
+template <class T>
+std::string writer_refusal(const dds::Participant& p) {
+  try {
+    const dds::Writer<T> w(p);
+  } catch (const dds::DdsError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// 3b. The control topics have one writing role each (deploy/make-security.sh): only replay's
+//     identity may write cimarl/insert_budget, only a worker's cimarl/worker_progress. What
+//     Cyclone does with a member of another role is refuse the writer where it is created
+//     ("Not Allowed By Security"), so nothing of its reaches the run's readers; the run's
+//     own replay and worker are matched by a reader of the role that reads each topic.
+TEST_F(SystemSecure, ControlTopicsAreWritableOnlyByTheirRole) {
+  LaunchedRun run("control", secure_domain(6), *dir_);
+  ASSERT_TRUE(run.wait_for_updates(3, seconds(40))) << run.status() << "\n" << run.output();
+  // One identity per domain in a process: each role's member in turn.
+  {
+    dds::Participant worker(member(run.domain(), "worker"));
+    dds::Reader<cimarl_msg_InsertBudget> budgets(worker);  // the run's replay writes it
+    EXPECT_TRUE(budgets.wait_for_writers(1, seconds(10))) << budgets.matched_writers();
+    EXPECT_THAT(writer_refusal<cimarl_msg_InsertBudget>(worker),
+                HasSubstr("Not Allowed By Security"));
+    EXPECT_NO_THROW(dds::Writer<cimarl_msg_WorkerProgress> w(worker));  // its own role's topic
+  }
+  {
+    dds::Participant learner(member(run.domain(), "learner"));
+    dds::Reader<cimarl_msg_WorkerProgress> progress(learner);  // the run's worker writes it
+    EXPECT_TRUE(progress.wait_for_writers(1, seconds(10))) << progress.matched_writers();
+    EXPECT_THAT(writer_refusal<cimarl_msg_InsertBudget>(learner),
+                HasSubstr("Not Allowed By Security"));
+    EXPECT_THAT(writer_refusal<cimarl_msg_WorkerProgress>(learner),
+                HasSubstr("Not Allowed By Security"));
+  }
+  {
+    dds::Participant launcher(member(run.domain(), "launcher"));
+    EXPECT_THAT(writer_refusal<cimarl_msg_InsertBudget>(launcher),
+                HasSubstr("Not Allowed By Security"));
+    EXPECT_THAT(writer_refusal<cimarl_msg_WorkerProgress>(launcher),
+                HasSubstr("Not Allowed By Security"));
+  }
+  {
+    dds::Participant replay(member(run.domain(), "replay"));
+    EXPECT_THAT(writer_refusal<cimarl_msg_WorkerProgress>(replay),
+                HasSubstr("Not Allowed By Security"));
+    EXPECT_NO_THROW(dds::Writer<cimarl_msg_InsertBudget> w(replay));  // its own role's topic
+  }
+  EXPECT_EQ(run.stop(), 130);
+  const json last = run.status();
+  ASSERT_FALSE(last.is_null());
+  EXPECT_EQ(last["transitions_stored"], last["transitions_published"]) << last;
+  for (const auto& [reason, n] : last["dropped"].items()) EXPECT_EQ(n.get<int64_t>(), 0) << reason;
 }
 
 // Occurrences of `marker` in a file.
