@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Task calibration of SCENARIOS.md: DDPG and MADDPG only, tuning seeds only (100 and up),
+# Task calibration of docs/spec/tasks.md: DDPG and MADDPG only, tuning seeds only (100 and up),
 # every reward variant, evaluated (1000 greedy episodes) at several training lengths by
 # resuming the same run, so one run per (variant, algorithm, seed) gives every length.
 #   bash bench/calibrate.sh SCENARIO [STAGES] [VARIANTS]

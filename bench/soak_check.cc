@@ -1,5 +1,5 @@
 // soak_check: judges a `bench/soak.sh` run from what it left on disk, against what
-// ../shared/spec/SYSTEM.md ("Faults that training must survive") promises.
+// docs/spec/system.md ("Faults that training survives") promises.
 //
 // Inputs (written by bench/soak.sh):
 //   RUN/status.jsonl      launch's counters, one line a second (docs/distributed.md)

@@ -1,6 +1,6 @@
 // Single-process training: a RolloutWorker feeding a ReplayBuffer feeding the algorithm of a
-// TrainingDriver (driver/training_driver.h: the schedule of ALGORITHMS.md, one update round
-// per steps_per_update env steps after warm-up, by replay/rate_limiter.h; metrics to CSV and
+// TrainingDriver (driver/training_driver.h: the schedule of docs/spec/algorithms.md, one update
+// round per steps_per_update env steps after warm-up, by replay/rate_limiter.h; metrics to CSV and
 // TensorBoard tb/train/, checkpoints), with exact resume.
 #pragma once
 

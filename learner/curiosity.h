@@ -5,7 +5,7 @@
 //   - the global curiosity assignment (GCAM): P_i = softmax_i(e_i), r_cur_i = P_i * e_g
 //     (paper eqs. 1, 2), or the ablations UNIFORM (e_g / N) and INDIVIDUAL (e_i).
 // The softmax sees errors divided by a running std of each model's own errors
-// (ALGORITHMS.md); the reward pays the raw errors unless curiosity.normalized_reward is
+// (docs/spec/algorithms.md); the reward pays the raw errors unless curiosity.normalized_reward is
 // set. RND inputs are normalised by running mean/std and clipped. Target and predictor are
 // drawn independently with the RND reference's orthogonal init (gain sqrt 2, output 1,
 // zero biases). GCAM's sharpness is reported as the batch mean of max_i P_i and of the

@@ -13,7 +13,7 @@ namespace {
 
 constexpr int kNotCounted = -1;
 // Metrics that to_json also reports under their bare name (the mean): the TurtleBot3 rates,
-// by the names SCENARIOS.md gives them.
+// by the names docs/spec/tasks.md gives them.
 constexpr const char* kBareMetrics[] = {"success_rate", "collision_rate"};
 
 void mean_std(const std::vector<double>& v, double* mean, double* std) {

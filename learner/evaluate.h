@@ -1,4 +1,4 @@
-// The evaluation protocol of SCENARIOS.md: exploration off (softmax of the logits), a
+// The evaluation protocol of docs/spec/tasks.md: exploration off (softmax of the logits), a
 // fixed number of test episodes, the scenario's metrics at the last step of each.
 #pragma once
 
@@ -53,7 +53,7 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
 // One JSON object with keys scenario, algorithm, episodes, then M_mean and M_std for each
 // metric M of the scenario (coverage_mean, coverage_std, distance_mean, distance_std for
 // the particle tasks; success_rate_mean ... steps_to_goal_std for turtlebot3_nav), then, for
-// turtlebot3_nav, success_rate and collision_rate (the means again, by SCENARIOS.md's
+// turtlebot3_nav, success_rate and collision_rate (the means again, by docs/spec/tasks.md's
 // names), then return_mean. A value that is inf or nan is written null (JSON has neither)
 // and its key listed in "non_finite", with a "note" saying why.
 std::string to_json(const EvalResult& r);

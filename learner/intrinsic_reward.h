@@ -1,4 +1,4 @@
-// What an actor-critic algorithm takes from a curiosity component (ALGORITHMS.md,
+// What an actor-critic algorithm takes from a curiosity component (docs/spec/algorithms.md,
 // "Curiosity as a module"): per update round, one intrinsic reward per sampled batch, with
 // its own state for checkpoints and its own metrics. Curiosity (RND + GCAM) is the one the
 // configs use; tests plug in a fixed reward to check what the critics do with it.

@@ -1,7 +1,7 @@
 // Confining Cyclone's sockets to loopback. Cyclone 0.10.2 binds its receive sockets to the
-// wildcard address whatever the configuration names (../shared/spec/PITFALLS.md, last
-// section), so under the built-in loopback configuration a datagram from any interface would
-// reach its parser. Domain::open therefore binds every UDP socket the domain created to the
+// wildcard address whatever the configuration names (measured here; docs/dds.md, "Loopback at
+// the socket level"), so under the built-in loopback configuration a datagram from any interface
+// would reach its parser. Domain::open therefore binds every UDP socket the domain created to the
 // device `lo` (SO_BINDTODEVICE): the kernel then delivers to it only what arrives on `lo`
 // (`ss -uanp` shows 0.0.0.0%lo:PORT). docs/dds.md says why this way.
 #pragma once

@@ -1,4 +1,4 @@
-// Topic names, types and QoS of the wire protocol (docs/dds.md, SYSTEM.md's table).
+// Topic names, types and QoS of the wire protocol (docs/dds.md, docs/spec/system.md).
 //
 // | topic                  | type            | QoS (writer and reader)                          |
 // |------------------------|-----------------|--------------------------------------------------|

@@ -1,4 +1,4 @@
-// Particle physics of the multi-agent particle environment (MPE), as in SCENARIOS.md:
+// Particle physics of the multi-agent particle environment (MPE), as in docs/spec/tasks.md:
 // agents are colliding discs of mass 1 pushed by their action force and soft contacts;
 // landmarks never move and never collide.
 #pragma once

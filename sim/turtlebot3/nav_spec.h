@@ -1,4 +1,4 @@
-// The TurtleBot3 cooperative-navigation world (SCENARIOS.md, "TurtleBot3 cooperative
+// The TurtleBot3 cooperative-navigation world (docs/spec/tasks.md, "TurtleBot3 cooperative
 // navigation"): its immutable description, the options that vary it, and its EnvSpec,
 // all available without building a DART world.
 //

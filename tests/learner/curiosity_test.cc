@@ -149,8 +149,8 @@ TEST(Curiosity, RawRewardKeepsTheNormalisedSoftmaxButPaysRawErrors) {
   }
 }
 
-// The defaults of ALGORITHMS.md: the softmax sees each model's errors over its running std,
-// the reward pays the raw global error; GCAM's sharpness metrics are those of that softmax.
+// The defaults of docs/spec/algorithms.md: the softmax sees each model's errors over its running
+// std, the reward pays the raw global error; GCAM's sharpness metrics are those of that softmax.
 TEST(Curiosity, DefaultSoftmaxSeesNormalisedErrorsAndTheRewardPaysRawOnes) {
   const TransitionLayout layout{3, 4, 5};
   const int batch = 32;

@@ -1,4 +1,4 @@
-// CIMADDPG's dual critic against what the paper and ALGORITHMS.md say it is: the actor
+// CIMADDPG's dual critic against what the paper and docs/spec/algorithms.md say it is: the actor
 // ascends Q_ex + beta * Q_in (eq. 7), Q_in regresses on the curiosity reward (eqs. 5, 6),
 // Q_ex on the environment reward only (eqs. 3, 4), and the single-critic ablation puts
 // r + r_cur into one critic. A fixed intrinsic reward stands in for RND where the test

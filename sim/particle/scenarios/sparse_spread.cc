@@ -1,5 +1,5 @@
 // sparse_spread (paper Table I): simple_spread's world and observations with a sparse
-// reward, in one of the variants of SCENARIOS.md (env.reward_variant):
+// reward, in one of the variants of docs/spec/tasks.md (env.reward_variant):
 //   team              shared: +1 per covered landmark (nearest agent's centre < 0.1),
 //                     -1 per agent pair closer than 0.3 (each pair once)
 //   individual        agent i: +1 while its centre is within 0.1 of any landmark,
