@@ -104,8 +104,9 @@ void RolloutWorker::step(float* rows, bool exploring) {
       returns_[e] = 0;
       episode_steps_[e] = 0;
       // reset_done() below draws the next episode from this state.
-      if (rng_words_ > 0)
+      if (rng_words_ > 0) {
         env_->get_env_rng(e, &episode_start_rng_[static_cast<size_t>(e) * rng_words_]);
+      }
     }
   }
   env_->reset_done();

@@ -174,7 +174,7 @@ int run_reader(const BenchArgs& args) {
       args.transitions, bytes_per_batch, static_cast<unsigned long long>(received), seconds,
       batches_per_s, batches_per_s * args.transitions, batches_per_s * bytes_per_batch / 1e6,
       static_cast<unsigned long long>(sequences.gaps()),
-      static_cast<unsigned long long>(drops.foreign() + drops.malformed()),
+      static_cast<unsigned long long>(drops.foreign()) + drops.malformed(),
       static_cast<unsigned long long>(write_timeouts), static_cast<unsigned long long>(published));
   std::fflush(stdout);
   return received == published && sequences.gaps() == 0 ? 0 : 1;

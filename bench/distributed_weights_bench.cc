@@ -38,14 +38,15 @@ int main(int argc, char** argv) {
   int domain = 213, count = 300;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--config")
+    if (a == "--config") {
       config_path = argv[i + 1];
-    else if (a == "--domain")
+    } else if (a == "--domain") {
       domain = std::stoi(argv[i + 1]);
-    else if (a == "--dds-config")
+    } else if (a == "--dds-config") {
       dds_config = argv[i + 1];
-    else if (a == "--count")
+    } else if (a == "--count") {
       count = std::stoi(argv[i + 1]);
+    }
   }
   dds::configure_allocator_for_dds();
   config::ExperimentConfig cfg;

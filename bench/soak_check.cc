@@ -381,4 +381,11 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace cimarl
 
-int main(int argc, char** argv) { return cimarl::run(argc, argv); }
+int main(int argc, char** argv) {
+  try {
+    return cimarl::run(argc, argv);
+  } catch (...) {  // run() reports std::exception itself
+    std::fprintf(stderr, "soak_check: unexpected exception\n");
+    return 2;
+  }
+}

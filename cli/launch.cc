@@ -59,16 +59,17 @@ void refuse_another_experiment(const std::string& run_dir, const config::Experim
   require_inside(run_dir, path);
   const config::ExperimentConfig old = load_config_file(path);
   std::string differs;
-  if (old.algorithm() != cfg.algorithm())
+  if (old.algorithm() != cfg.algorithm()) {
     differs = "algorithm " + old.algorithm();
-  else if (old.scenario() != cfg.scenario())
+  } else if (old.scenario() != cfg.scenario()) {
     differs = "scenario " + old.scenario();
-  else if (old.seed() != cfg.seed())
+  } else if (old.seed() != cfg.seed()) {
     differs = "seed " + std::to_string(old.seed());
-  else if (old.env().SerializeAsString() != cfg.env().SerializeAsString())
+  } else if (old.env().SerializeAsString() != cfg.env().SerializeAsString()) {
     differs = "env";
-  else if (old.network().SerializeAsString() != cfg.network().SerializeAsString())
+  } else if (old.network().SerializeAsString() != cfg.network().SerializeAsString()) {
     differs = "network";
+  }
   if (!differs.empty()) {
     throw std::invalid_argument(run_dir + ": holds a run of another experiment (" + path + ": " +
                                 differs + "); pass --overwrite to move it aside to " + run_dir +

@@ -9,7 +9,9 @@
 #include "common/config.h"
 #include "common/log.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   CLI::App app{
       "cimarl: multi-agent reinforcement learning with curiosity (CIMADDPG) for sparse-reward\n"
       "cooperative tasks, trained single-process or as a distributed actor/learner system\n"
@@ -59,4 +61,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   return ctx.exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {  // before parsing: setting up the commands
+    std::fprintf(stderr, "cimarl: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "cimarl: error: unexpected exception\n");
+  }
+  return 2;
 }

@@ -29,8 +29,9 @@ void run_render(const RenderArgs& a, CommandContext& ctx) {
     throw std::invalid_argument("--episodes must be >= 1, got " + std::to_string(a.episodes));
   }
   if (a.out.empty()) throw std::invalid_argument("--out DIR is required");
-  if (a.width < 100)
+  if (a.width < 100) {
     throw std::invalid_argument("--width must be >= 100, got " + std::to_string(a.width));
+  }
   std::string used;
   const proto::Checkpoint ckpt = read_checkpoint_or_run(a.checkpoint, &used);
   const config::ExperimentConfig cfg =

@@ -21,8 +21,9 @@ void add_secure_option(CLI::App* cmd, std::string& dir) {
 }
 
 void check_security_dir(const std::string& dir, const std::vector<std::string>& roles) {
-  for (const std::string& role : roles)
+  for (const std::string& role : roles) {
     dds::SecurityFiles::in_directory(dir, role).check_readable();
+  }
 }
 
 }  // namespace cimarl::cli

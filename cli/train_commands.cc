@@ -68,8 +68,9 @@ void run_train(const TrainArgs& a, CommandContext& ctx) {
   std::unique_ptr<RunFolderClaim> claim;  // held until the run ends: one writer per folder
   config::ExperimentConfig cfg;
   if (!a.resume.empty()) {
-    if (!a.config.empty())
+    if (!a.config.empty()) {
       throw std::invalid_argument("give either CONFIG or --resume DIR, not both");
+    }
     if (a.overwrite) throw std::invalid_argument("--overwrite starts a new run: not with --resume");
     if (!std::filesystem::is_directory(a.resume)) {
       throw std::invalid_argument("--resume " + a.resume + ": no such run directory");

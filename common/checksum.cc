@@ -22,8 +22,8 @@ std::array<uint32_t, 256> make_table() {
 
 // Byte at a time, on the reflected polynomial; `crc` is the running (inverted) register.
 uint32_t crc32c_table(const unsigned char* p, size_t n, uint32_t crc) {
-  static const std::array<uint32_t, 256> table = make_table();
-  for (size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
+  static const std::array<uint32_t, 256> kTable = make_table();
+  for (size_t i = 0; i < n; ++i) crc = kTable[(crc ^ p[i]) & 0xFF] ^ (crc >> 8);
   return crc;
 }
 

@@ -72,10 +72,10 @@ void init_logging(const std::string& level) {
 std::string log_line_key(const std::string& line) {
   std::string key;
   key.reserve(line.size());
-  for (size_t i = 0; i < line.size(); ++i) {
-    const bool digit = std::isdigit(static_cast<unsigned char>(line[i])) != 0;
+  for (const char c : line) {
+    const bool digit = std::isdigit(static_cast<unsigned char>(c)) != 0;
     if (!digit) {
-      key += line[i];
+      key += c;
     } else if (key.empty() || key.back() != '#') {
       key += '#';
     }

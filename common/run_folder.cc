@@ -26,8 +26,9 @@ constexpr const char* kLockName = "run.lock";
 int lock_folder(const std::string& dir) {
   const std::string path = run_lock_path(dir);
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (fd < 0)
+  if (fd < 0) {
     throw std::runtime_error(path + ": cannot open the run lock: " + std::strerror(errno));
+  }
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     char holder[32] = {0};

@@ -2,16 +2,14 @@
 # Lint: clang-format over every tracked C/C++ source (.clang-format in the root).
 #   bash deploy/lint.sh          # check; exit 1 and list files that need formatting
 #   bash deploy/lint.sh --fix    # format them in place
-#   bash deploy/lint.sh --tidy   # also run clang-tidy (.clang-tidy) on the sources; needs ./build
+#   bash deploy/lint.sh --tidy   # clang-tidy instead (deploy/tidy.sh); needs ./build
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 mapfile -t files < <(git ls-files '*.cc' '*.h')
 case "${1:-}" in
   --fix) clang-format -i "${files[@]}"; echo "lint: formatted ${#files[@]} files" ;;
-  --tidy)
-    mapfile -t sources < <(git ls-files '*.cc')
-    clang-tidy -p build --quiet "${sources[@]}" ;;
+  --tidy) exec bash "$root/deploy/tidy.sh" "$root/build" ;;
   *)
     # One clang-format call over all files; its diagnostics name the files to fix.
     if ! report=$(clang-format --dry-run --Werror "${files[@]}" 2>&1); then

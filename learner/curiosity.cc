@@ -130,11 +130,13 @@ void Curiosity::gcam(const float* global, const float* individual, int n_agents,
                      int agent, float* weights, float* out) {
   for (int b = 0; b < batch; ++b) {
     float mx = individual[b];
-    for (int j = 1; j < n_agents; ++j)
+    for (int j = 1; j < n_agents; ++j) {
       mx = std::max(mx, individual[static_cast<size_t>(j) * batch + b]);
+    }
     float sum = 0;
-    for (int j = 0; j < n_agents; ++j)
+    for (int j = 0; j < n_agents; ++j) {
       sum += std::exp(individual[static_cast<size_t>(j) * batch + b] - mx);
+    }
     const float p = std::exp(individual[static_cast<size_t>(agent) * batch + b] - mx) / sum;
     weights[b] = p;
     out[b] = p * global[b];
@@ -176,8 +178,9 @@ void Curiosity::assign() {
     const float* global = raw_reward ? s.errors.data() : scaled.data();
     for (int b = 0; b < batch_; ++b) {
       float mx = individual[b];
-      for (int j = 1; j < n; ++j)
+      for (int j = 1; j < n; ++j) {
         mx = std::max(mx, individual[static_cast<size_t>(j) * batch_ + b]);
+      }
       double z = 0, ez = 0;  // sum of exp(x - mx) and of (x - mx) exp(x - mx)
       for (int j = 0; j < n; ++j) {
         const double d = individual[static_cast<size_t>(j) * batch_ + b] - mx;

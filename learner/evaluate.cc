@@ -87,10 +87,12 @@ EvalResult evaluate(const config::ExperimentConfig& cfg, const nn::Params& polic
     mean_std(values, &stat.mean, &stat.std);
     r.metrics.push_back(stat);
   }
-  if (const MetricStat* c = r.metric("coverage"))
+  if (const MetricStat* c = r.metric("coverage")) {
     r.coverage_mean = c->mean, r.coverage_std = c->std;
-  if (const MetricStat* d = r.metric("distance"))
+  }
+  if (const MetricStat* d = r.metric("distance")) {
     r.distance_mean = d->mean, r.distance_std = d->std;
+  }
   double unused;
   mean_std(ret, &r.return_mean, &unused);
   return r;
@@ -122,8 +124,9 @@ std::string to_json(const EvalResult& r) {
   number("return_mean", r.return_mean);
   if (!non_finite.empty()) {
     os << ", \"non_finite\": [";
-    for (size_t i = 0; i < non_finite.size(); ++i)
+    for (size_t i = 0; i < non_finite.size(); ++i) {
       os << (i ? ", \"" : "\"") << non_finite[i] << "\"";
+    }
     os << "], \"note\": \"the values listed in non_finite were inf or nan (the policy's "
           "outputs or the episodes' metrics are not finite); written as null\"";
   }

@@ -63,8 +63,9 @@ void load_network(const proto::LearnerState& in, const std::string& name, float*
   check_finite("network '" + name + "'", net.params());
   std::copy(net.params().begin(), net.params().end(), params);
   if (adam != nullptr) {
-    if (!net.has_adam())
+    if (!net.has_adam()) {
       throw std::runtime_error("checkpoint network '" + name + "' lacks its optimiser state");
+    }
     check_size("optimiser of '" + name + "'", net.adam().m_size(), n);
     check_size("optimiser of '" + name + "'", net.adam().v_size(), n);
     check_finite("optimiser state of network '" + name + "'", net.adam().m());

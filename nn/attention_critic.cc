@@ -274,8 +274,7 @@ void AttentionCritic::backward_encoders(const float* params, const float* obs, i
     Params& sg = ws.shared_grad[j];
     std::fill(sg.begin(), sg.end(), 0.0f);
     MatMap(sg.data() + key_offset(), h, h).noalias() += ws.dkey[j].leftCols(b) * e.transpose();
-    MatMap(sg.data() + selector_offset(), h, h).noalias() +=
-        ws.dsel[j].leftCols(b) * s.transpose();
+    MatMap(sg.data() + selector_offset(), h, h).noalias() += ws.dsel[j].leftCols(b) * s.transpose();
     shared = sg.data();
   }
   val_.backward(params + value_offset(), e.data(), ws.dval[j].data(), ws.val_ws[j],

@@ -15,7 +15,7 @@ using VecMap = Eigen::Map<Vector>;
 using ConstVecMap = Eigen::Map<const Vector>;
 
 // y = act(y + b) in one pass over y.
-void add_bias_and_activate(MatMap y, ConstVecMap b, Activation act, float slope) {
+void add_bias_and_activate(MatMap y, const ConstVecMap& b, Activation act, float slope) {
   switch (act) {
     case Activation::kIdentity:
       y.colwise() += b;
@@ -141,8 +141,9 @@ void Mlp::init_orthogonal(float* params, Rng& rng, float hidden_gain, float outp
     const bool wide = cols > rows;
     const int tall = wide ? cols : rows, narrow = wide ? rows : cols;
     DMatrix g(tall, narrow);
-    for (int j = 0; j < narrow; ++j)
+    for (int j = 0; j < narrow; ++j) {
       for (int i = 0; i < tall; ++i) g(i, j) = rng.normal();
+    }
     Eigen::HouseholderQR<DMatrix> qr(g);
     DMatrix q = qr.householderQ() * DMatrix::Identity(tall, narrow);
     const DMatrix& r = qr.matrixQR();

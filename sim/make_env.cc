@@ -83,15 +83,17 @@ EnvOptions env_options(const config::ExperimentConfig& cfg) {
 }
 
 std::unique_ptr<VectorEnv> make_env(const EnvOptions& options) {
-  if (const SimulatorScenario* s = find_simulator_scenario(options.scenario))
+  if (const SimulatorScenario* s = find_simulator_scenario(options.scenario)) {
     return s->make(options);
+  }
   return std::make_unique<particle::ParticleEnv>(
       particle_scenario(options.scenario, options.reward_variant), options);
 }
 
 EnvSpec scenario_spec(const EnvOptions& options) {
-  if (const SimulatorScenario* s = find_simulator_scenario(options.scenario))
+  if (const SimulatorScenario* s = find_simulator_scenario(options.scenario)) {
     return s->spec(options);
+  }
   // A particle scenario is its layout and rules only: cheap, no world state.
   return particle_spec(particle_scenario(options.scenario, options.reward_variant)->layout());
 }

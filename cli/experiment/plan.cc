@@ -267,7 +267,7 @@ LoadedPlan load_plan(const std::string& path, const PlanOverrides& overrides, bo
       for (const ExtraEval& x : t.extra_eval()) {
         base.extra_evals.push_back({x.label(), {x.set().begin(), x.set().end()}});
       }
-      base.sets.push_back("train.threads=1");
+      base.sets.emplace_back("train.threads=1");
       for (const auto& s : plan.set()) base.sets.push_back(s);
       for (const auto& s : t.set()) base.sets.push_back(s);
       for (const auto& s : e.set()) base.sets.push_back(s);

@@ -67,8 +67,9 @@ bool lower_is_better(const std::string& metric) {
 // The column names of a task whose runs have no evaluation yet (afterwards the evaluation
 // JSON's own names are used).
 std::vector<std::string> default_metrics(const std::string& scenario) {
-  if (scenario.rfind("turtlebot3", 0) == 0)
+  if (scenario.rfind("turtlebot3", 0) == 0) {
     return {"success_rate", "collision_rate", "steps_to_goal"};
+  }
   return {"coverage", "distance"};
 }
 
@@ -420,11 +421,11 @@ std::string make_figure(const std::string& figures_dir, const std::string& stem,
   std::ostringstream dat;
   dat << "# " << title << "\n# per entry: episode, mean of " << column
       << " over seeds, std, seeds\n";
-  for (size_t i = 0; i < drawn.size(); ++i) {
-    dat << "# " << drawn[i]->label << "\n";
-    for (size_t j = 0; j < drawn[i]->episode.size(); ++j) {
-      dat << drawn[i]->episode[j] << " " << drawn[i]->mean[j] << " " << drawn[i]->std[j] << " "
-          << drawn[i]->n[j] << "\n";
+  for (const auto& curve : drawn) {
+    dat << "# " << curve->label << "\n";
+    for (size_t j = 0; j < curve->episode.size(); ++j) {
+      dat << curve->episode[j] << " " << curve->mean[j] << " " << curve->std[j] << " "
+          << curve->n[j] << "\n";
     }
     dat << "\n\n";
   }
@@ -452,10 +453,10 @@ std::string make_figure(const std::string& figures_dir, const std::string& stem,
      << gp_quoted(stem + ".svg") << "\nreplot\nset output\n";
   write_file_atomic(figures_dir + "/" + stem + ".dat", dat.str());
   write_file_atomic(figures_dir + "/" + stem + ".gp", gp.str());
-  const std::string caption = "![" + title + "](figures/" + stem + ".png)\n\n[SVG](figures/" +
-                              stem + ".svg), data `figures/" + stem + ".dat`, script `figures/" +
-                              stem + ".gp`. Line: mean over finished seeds; band: ± one " +
-                              "standard deviation.\n\n";
+  std::string caption = "![" + title + "](figures/" + stem + ".png)\n\n[SVG](figures/" + stem +
+                        ".svg), data `figures/" + stem + ".dat`, script `figures/" + stem +
+                        ".gp`. Line: mean over finished seeds; band: ± one " +
+                        "standard deviation.\n\n";
   if (!report.figures_ok && report.figures_problem.find("not installed") != std::string::npos) {
     return "**No figure: " + report.figures_problem + ".** Data `figures/" + stem +
            ".dat`, script `figures/" + stem + ".gp` (`cd figures && gnuplot " + stem + ".gp`).\n\n";
@@ -646,7 +647,7 @@ ResultsReport write_results(const LoadedPlan& lp) {
     md << "\n\n";
     comparison_tables(md, lp, ti, tr, Entry::MAIN, *ref);
     std::vector<std::string> curves(t.curve().begin(), t.curve().end());
-    if (curves.empty()) curves.push_back("return");
+    if (curves.empty()) curves.emplace_back("return");
     for (const auto& column : curves) {
       std::vector<Curve> main_curves;
       for (const auto& e : tr.entries) {

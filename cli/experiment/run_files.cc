@@ -1,5 +1,6 @@
 #include "cli/experiment/run_files.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -256,7 +257,7 @@ void add_wall(const RunSpec& run, double train_s, double eval_s) {
 
 std::string duration_text(double s) {
   if (s < 0) return "?";
-  const long long t = static_cast<long long>(s + 0.5);
+  const long long t = std::llround(s);
   char buf[64];
   if (t >= 3600) {
     std::snprintf(buf, sizeof buf, "%lldh%02lldm", t / 3600, (t / 60) % 60);

@@ -51,8 +51,9 @@ View fit_view(const EpisodeTrace& t, double width, double height) {
       const double r = a < f.agents.size() ? f.agents[a].radius : 0.0;
       for (const sim::ScenePoint& p : t.paths[a]) grow(p, r);
     }
-    for (const sim::SceneTarget& g : f.targets)
+    for (const sim::SceneTarget& g : f.targets) {
       grow(g.position, std::max(g.radius, g.reach_radius));
+    }
   }
   const double region = std::max(x1 - x0, y1 - y0);
   View v;

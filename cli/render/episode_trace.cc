@@ -14,8 +14,9 @@ constexpr int kMaxEnvs = 100;  // episodes stepped together (each env runs one)
 
 void append_positions(const sim::SceneFrame& frame, EpisodeTrace& trace) {
   trace.paths.resize(frame.agents.size());
-  for (size_t a = 0; a < frame.agents.size(); ++a)
+  for (size_t a = 0; a < frame.agents.size(); ++a) {
     trace.paths[a].push_back(frame.agents[a].position);
+  }
 }
 
 // Episodes [first, first + count), one per env of one batch.

@@ -17,9 +17,9 @@ const char* const kEnvSteps = "env steps";
 
 // A tag with its agent number taken out: "train/agent2/q" -> ("train/agent*/q", "agent2").
 std::pair<std::string, std::string> agent_key(const std::string& tag) {
-  static const std::regex agent("(^|/)agent([0-9]+)(/|$)");
+  static const std::regex kAgent("(^|/)agent([0-9]+)(/|$)");
   std::smatch m;
-  if (!std::regex_search(tag, m, agent)) return {tag, ""};
+  if (!std::regex_search(tag, m, kAgent)) return {tag, ""};
   const std::string key = m.prefix().str() + m[1].str() + "agent*" + m[3].str() + m.suffix().str();
   return {key, "agent" + m[2].str()};
 }
@@ -27,9 +27,9 @@ std::pair<std::string, std::string> agent_key(const std::string& tag) {
 std::string group_of(const std::string& tag) { return tag.substr(0, tag.find('/')); }
 
 int group_rank(const std::string& group) {
-  static const char* const order[] = {"train", "eval", "explore", "system"};
+  static const char* const kOrder[] = {"train", "eval", "explore", "system"};
   for (int i = 0; i < 4; ++i) {
-    if (group == order[i]) return i;
+    if (group == kOrder[i]) return i;
   }
   return 4;
 }
@@ -140,12 +140,12 @@ std::string status_chart_of(const std::string& field) {
 
 // Rank of a status field in status_field_order (lower first): the first prefix it has.
 int status_rank(const std::string& field) {
-  static const char* const prefixes[] = {
+  static const char* const kPrefixes[] = {
       "env_steps",    "episodes",        "updates",         "policy_version",  "policy_lag",
       "learner_wait", "replay_size",     "samples",         "transition",      "episode_",
       "dropped",      "worker_restarts", "replay_restarts", "learner_restarts"};
   int rank = 0;
-  for (const char* p : prefixes) {
+  for (const char* p : kPrefixes) {
     if (field.rfind(p, 0) == 0) return rank;
     ++rank;
   }

@@ -249,7 +249,7 @@ EvalFile read_eval_json(const std::string& path) {
   EvalFile e;
   e.path = path;
   for (auto it = j.begin(); it != j.end(); ++it) {
-    e.fields.push_back({it.key(), it->is_string() ? it->get<std::string>() : it->dump()});
+    e.fields.emplace_back(it.key(), it->is_string() ? it->get<std::string>() : it->dump());
   }
   return e;
 }
@@ -302,8 +302,9 @@ RunData load_run(const std::string& dir_in) {
     run.config_path = dir + "/config.pbtxt";
     run.config_text = read_file(run.config_path);
   }
-  if (is_file(dir + "/metrics.csv"))
+  if (is_file(dir + "/metrics.csv")) {
     run.metrics = read_metrics_csv(dir + "/metrics.csv", &run.notes);
+  }
   if (fs::is_directory(dir + "/tb")) run.tensorboard = read_tensorboard(dir + "/tb", &run.notes);
   if (is_file(dir + "/status.jsonl")) {
     run.status = read_status_jsonl(dir + "/status.jsonl", &run.notes);

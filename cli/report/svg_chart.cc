@@ -98,7 +98,7 @@ void polyline(const Frame& f, const Line& l, const char* colour, std::string* sv
       flush();
       continue;
     }
-    run.push_back({f.px(l.x[i]), f.py(l.y[i])});
+    run.emplace_back(f.px(l.x[i]), f.py(l.y[i]));
   }
   flush();
 }
@@ -107,7 +107,8 @@ void legend(const Chart& chart, double top, double width, std::string* svg) {
   const double column = (width - 16) / 2;
   for (size_t i = 0; i < chart.lines.size(); ++i) {
     const double x = 8 + static_cast<double>(i % 2) * column;
-    const double y = top + static_cast<double>(i / 2) * kLegendRow;
+    const size_t row = i / 2;  // two entries a row
+    const double y = top + static_cast<double>(row) * kLegendRow;
     *svg += "<rect x=\"" + num(x) + "\" y=\"" + num(y + 3) +
             "\" width=\"12\" height=\"4\" fill=\"" + kColours[i % 8] + "\"/><text x=\"" +
             num(x + 16) + "\" y=\"" + num(y + 9) + "\" font-size=\"10\" fill=\"#222\">" +
@@ -153,9 +154,9 @@ std::string tick_label(double value, double step) {
   static const struct {
     double scale;
     const char* suffix;
-  } units[] = {{1e9, "G"}, {1e6, "M"}, {1e3, "k"}, {1, ""}};
+  } kUnits[] = {{1e9, "G"}, {1e6, "M"}, {1e3, "k"}, {1, ""}};
   const double mag = std::max(std::abs(value), std::abs(step));
-  for (const auto& u : units) {
+  for (const auto& u : kUnits) {
     const double from = u.scale == 1e3 ? 1e4 : u.scale;  // 1000..9999 stay plain
     if (mag < from && u.scale > 1) continue;
     const double s = step / u.scale, v = value / u.scale;

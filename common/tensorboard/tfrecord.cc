@@ -13,8 +13,9 @@ void put_le(uint64_t v, size_t n, std::string& out) {
 
 uint64_t get_le(const char* p, size_t n) {
   uint64_t v = 0;
-  for (size_t i = 0; i < n; ++i)
+  for (size_t i = 0; i < n; ++i) {
     v |= static_cast<uint64_t>(static_cast<unsigned char>(p[i])) << (8 * i);
+  }
   return v;
 }
 
@@ -42,7 +43,7 @@ void append_record(std::string_view payload, std::string& out) {
 RecordScan scan_records(std::string_view bytes) {
   RecordScan scan;
   size_t at = 0;
-  auto stop = [&](ScanStatus status, std::string problem) {
+  auto stop = [&](ScanStatus status, const std::string& problem) {
     scan.status = status;
     scan.problem = "record " + std::to_string(scan.payloads.size()) + " at byte " +
                    std::to_string(at) + ": " + problem;

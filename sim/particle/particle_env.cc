@@ -51,8 +51,9 @@ ParticleEnv::ParticleEnv(std::unique_ptr<const Scenario> scenario, const EnvOpti
   const size_t m = static_cast<size_t>(options.num_envs);
   const size_t n = static_cast<size_t>(layout.n_agents);
   rngs_.reserve(m);
-  for (size_t e = 0; e < m; ++e)
+  for (size_t e = 0; e < m; ++e) {
     rngs_.push_back(Rng::derive(options.seed, options.stream_base + e));
+  }
   force_x_.assign(n * m, 0.0);
   force_y_.assign(n * m, 0.0);
   observations_.assign(n * m * static_cast<size_t>(layout.obs_dim), 0.0f);

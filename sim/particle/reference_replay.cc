@@ -71,8 +71,9 @@ class Reader {
              " numbers" + (row.is_array() ? ", got " + std::to_string(row.size()) : ""));
       }
       for (const nlohmann::json& x : row) {
-        if (!x.is_number())
+        if (!x.is_number()) {
           fail("key '" + key + "': row " + std::to_string(r) + ": expected numbers");
+        }
         out.push_back(x.get<double>());
       }
     }

@@ -229,8 +229,9 @@ void NavWorld::Impl::build_queries() {
   // Walls' shape nodes, whatever their aspects.
   std::vector<const dd::ShapeFrame*> wall_frames;
   const dd::BodyNode* wall_body = walls->getBodyNode(0);
-  for (size_t s = 0; s < wall_body->getNumShapeNodes(); ++s)
+  for (size_t s = 0; s < wall_body->getNumShapeNodes(); ++s) {
     wall_frames.push_back(wall_body->getShapeNode(s));
+  }
   for (int r = 0; r < kRobots; ++r) {
     auto detector = dc::BulletCollisionDetector::create();
     std::shared_ptr<dc::CollisionGroup> group = detector->createCollisionGroupAsSharedPtr();
@@ -288,8 +289,9 @@ NavWorld::NavWorld(const NavParams& params, Fidelity fidelity)
     auto filter = std::make_shared<ContactPairFilter>();
     filter->add(m.floor->getBodyNode(0)->getShapeNode(0), ContactPairFilter::kFloor);
     const dd::BodyNode* wall_body = m.walls->getBodyNode(0);
-    for (size_t s = 0; s < wall_body->getNumShapeNodes(); ++s)
+    for (size_t s = 0; s < wall_body->getNumShapeNodes(); ++s) {
       filter->add(wall_body->getShapeNode(s), ContactPairFilter::kWall);
+    }
     for (const dd::ShapeNode* body : m.bodies) filter->add(body, ContactPairFilter::kBody);
     for (const dd::ShapeFrame* foot : m.feet) filter->add(foot, ContactPairFilter::kFoot);
     m.world->getConstraintSolver()->getCollisionOption().collisionFilter = filter;

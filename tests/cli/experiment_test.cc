@@ -41,7 +41,7 @@ class ExperimentCli : public ::testing::Test {
     if (!HasFailure()) fs::remove_all(dir_);
   }
   std::string write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
+    std::string path = dir_ + "/" + name;
     write_file_atomic(path, text);
     return path;
   }

@@ -81,12 +81,15 @@ TEST(ExperimentTurtleBot3, ShippedPlanIsTheComparisonOfIssue18) {
   fs::current_path(here);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("15 runs, 15 to do, 2 at a time"), std::string::npos) << r.output;
-  for (const char* text :
-       {"turtlebot3_nav/CIMADDPG_s5 [new]", "turtlebot3_nav/DDPG_s1 [new]",
-        "configs/ddpg_turtlebot3_nav.pbtxt --seed 1 --episodes 6000",
-        "--set train.eval2_every_episodes=500 --set train.eval2_episodes=100",
-        "--episodes 100 --seed 12345 --json --set env.fidelity=dynamic | tail -n 1 > "
-        "/nonexistent/turtlebot3_nav/MADDPG_s3.eval.dynamic.json"}) {
+  const std::string dynamic_eval =
+      std::string("--episodes 100 --seed 12345 --json --set env.fidelity=dynamic | tail -n 1 > ") +
+      "/nonexistent/turtlebot3_nav/MADDPG_s3.eval.dynamic.json";
+  for (const std::string& text :
+       {std::string("turtlebot3_nav/CIMADDPG_s5 [new]"),
+        std::string("turtlebot3_nav/DDPG_s1 [new]"),
+        std::string("configs/ddpg_turtlebot3_nav.pbtxt --seed 1 --episodes 6000"),
+        std::string("--set train.eval2_every_episodes=500 --set train.eval2_episodes=100"),
+        dynamic_eval}) {
     EXPECT_NE(r.output.find(text), std::string::npos) << text << "\n" << r.output;
   }
 }

@@ -278,6 +278,8 @@ TEST(ReportCharts, CsvColumnsGroupByTagAndAgentsShareACharts) {
   run.metrics = t;
   const std::vector<report::ChartGroup> groups = report::learning_curves(run);
   std::vector<std::string> names;
+  names.reserve(groups.size());
+
   for (const auto& g : groups) names.push_back(g.name);
   EXPECT_EQ(names, (std::vector<std::string>{"train", "eval", "explore", "system"}));
   ASSERT_EQ(groups[0].charts.size(), 2u);

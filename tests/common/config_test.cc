@@ -168,7 +168,8 @@ TEST(Config, ConfigPathThatIsNotAConfigFileIsRefused) {
       {empty, empty + ": empty config file"},
       {big, "larger than the limit of 1048576"},
   };
-  for (const auto& [path, message] : cases) {
+  for (const auto& [file, message] : cases) {
+    const std::string path = file;  // a lambda cannot capture a structured binding (C++17)
     const std::string msg = error_of([&] { load_config_file(path); });
     EXPECT_NE(msg.find(message), std::string::npos) << path << ": " << msg;
   }

@@ -30,7 +30,7 @@ std::string temp_path(const std::string& name) {
 }
 
 std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string path = temp_path(name);
+  std::string path = temp_path(name);
   std::ofstream(path) << text;
   return path;
 }

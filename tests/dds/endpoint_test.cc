@@ -133,8 +133,9 @@ TEST(DdsEndpoint, KeepAllDeliversEveryBatchInOrder) {
     while (received < kMessages && std::chrono::steady_clock::now() < deadline) {
       reader.take_wait(
           [&](const cimarl_msg_TransitionBatch& msg) {
-            if (check_identity(msg.run_id, msg.fingerprint, {run_id, 42}) != DropReason::kNone)
+            if (check_identity(msg.run_id, msg.fingerprint, {run_id, 42}) != DropReason::kNone) {
               return;
+            }
             if (msg.sequence_number != received) ++out_of_order;
             tracker.observe(msg.worker_id, msg.sequence_number);
             ++received;

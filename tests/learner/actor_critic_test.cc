@@ -57,10 +57,13 @@ TEST(ActorCritic, CriticLearnsAConstantReward) {
       for (int i = 0; i < 3; ++i) {
         b.push_back(batch(64, rng));
         for (int s = 0; s < 64; ++s) {
-          for (int j = 0; j < 3; ++j)
+          for (int j = 0; j < 3; ++j) {
             b.back()[s * kLayout.row_width() + kLayout.reward_offset(j)] = 2.0f;
+          }
         }
       }
+      p.reserve(b.size());
+
       for (auto& x : b) p.push_back(x.data());
       algo.update_round(p.data());
       const double loss = algo.metrics()[0].value;
@@ -88,13 +91,16 @@ TEST(ActorCritic, ActorLearnsTheRewardedAction) {
         // Actions as random probability vectors; the reward of agent j is its action[1].
         for (int j = 0; j < 3; ++j) {
           float sum = 0;
-          for (int k = 0; k < 5; ++k)
+          for (int k = 0; k < 5; ++k) {
             sum += (row[kLayout.act_offset(j) + k] = static_cast<float>(rng.uniform()));
+          }
           for (int k = 0; k < 5; ++k) row[kLayout.act_offset(j) + k] /= sum;
           row[kLayout.reward_offset(j)] = row[kLayout.act_offset(j) + 1];
         }
       }
     }
+    p.reserve(b.size());
+
     for (auto& x : b) p.push_back(x.data());
     algo.update_round(p.data());
   }

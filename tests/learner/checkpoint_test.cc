@@ -36,6 +36,8 @@ void run_rounds(Algorithm& algo, int rounds, Rng& rng) {
   for (int r = 0; r < rounds; ++r) {
     auto b = batches_for(algo, rng);
     std::vector<const float*> p;
+    p.reserve(b.size());
+
     for (auto& x : b) p.push_back(x.data());
     algo.update_round(p.data());
   }

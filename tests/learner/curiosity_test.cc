@@ -30,7 +30,7 @@ TEST(Gcam, WeightsSumToOneAndTheMoreNovelAgentGetsMore) {
   EXPECT_NEAR(w[1][0], std::exp(0.9) / z, 1e-6);
   EXPECT_NEAR(r[1][0], 2.0 * std::exp(0.9) / z, 1e-6);
   // Equal novelty: equal shares.
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(w[i][1], 1.0f / 3.0f, 1e-6f);
+  for (const auto& weights : w) EXPECT_NEAR(weights[1], 1.0f / 3.0f, 1e-6f);
 }
 
 TEST(Gcam, LargeErrorsDoNotOverflow) {
@@ -71,7 +71,7 @@ TEST(Curiosity, PredictorsLearnSeenDataAndStayCuriousAboutNovelData) {
   EXPECT_LT(last, 0.5 * first) << "global predictor did not learn a repeated batch";
   // A batch from elsewhere in observation space surprises the global model more.
   auto novel = random_batch(layout, batch, data, 0.0f);
-  for (size_t i = 0; i < novel.size(); ++i) novel[i] *= 3.0f;
+  for (float& x : novel) x *= 3.0f;
   cur.compute_errors(0, novel.data());
   double e_novel = 0;
   for (int b = 0; b < batch; ++b) e_novel += cur.raw_errors(0, 0)[b];
@@ -172,8 +172,9 @@ TEST(Curiosity, DefaultSoftmaxSeesNormalisedErrorsAndTheRewardPaysRawOnes) {
   for (int k = 0; k < 3; ++k) {
     for (int b = 0; b < batch; ++b) {
       double z = 0, p[3];
-      for (int j = 0; j < 3; ++j)
+      for (int j = 0; j < 3; ++j) {
         z += p[j] = std::exp(cur.raw_errors(k, 1 + j)[b] / cur.error_std(1 + j));
+      }
       for (double& v : p) v /= z;
       EXPECT_NEAR(cur.weights(k)[b], p[k], 1e-5) << k << " " << b;
       EXPECT_NEAR(cur.curiosity_reward(k)[b], 0.5 * p[k] * cur.raw_errors(k, 0)[b],
@@ -188,8 +189,9 @@ TEST(Curiosity, DefaultSoftmaxSeesNormalisedErrorsAndTheRewardPaysRawOnes) {
   std::vector<Metric> m;
   cur.append_metrics(m);
   auto metric = [&](const std::string& name) {
-    for (const auto& x : m)
+    for (const auto& x : m) {
       if (x.name == name) return x.value;
+    }
     ADD_FAILURE() << "no metric " << name;
     return 0.0;
   };
@@ -220,8 +222,9 @@ TEST(Curiosity, RndNetworksStartOrthogonalAndIndependent) {
       const nn::Matrix expect = gain2 * nn::Matrix::Identity(gram.rows(), gram.cols());
       EXPECT_LT((gram - expect).cwiseAbs().maxCoeff(), 1e-4) << "model " << m << " layer " << l;
       for (int i = 0; i < rows; ++i) EXPECT_EQ(t[s.bias_offset(l) + i], 0.0f);
-      for (int i = 0; i < rows * cols; ++i)
+      for (int i = 0; i < rows * cols; ++i) {
         differ = differ || t[s.weight_offset(l) + i] != p[s.weight_offset(l) + i];
+      }
     }
     EXPECT_TRUE(differ) << "model " << m;
   }

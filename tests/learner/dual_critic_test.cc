@@ -51,8 +51,9 @@ class ConstantReward final : public IntrinsicReward {
 };
 
 double metric(const Algorithm& a, const std::string& name) {
-  for (const Metric& m : a.metrics())
+  for (const Metric& m : a.metrics()) {
     if (m.name == name) return m.value;
+  }
   ADD_FAILURE() << "no metric " << name;
   return 0;
 }
@@ -63,7 +64,11 @@ void train(Algorithm& algo, int rounds, float reward, float terminal, uint64_t d
   for (int r = 0; r < rounds; ++r) {
     std::vector<std::vector<float>> b;
     std::vector<const float*> p;
+    b.reserve(algo.batches_per_round());
+
     for (int i = 0; i < algo.batches_per_round(); ++i) b.push_back(rows(rng, reward, terminal));
+    p.reserve(b.size());
+
     for (auto& x : b) p.push_back(x.data());
     algo.update_round(p.data());
   }

@@ -46,7 +46,11 @@ void run_rounds(Algorithm& algo, int rounds, Rng& rng) {
   for (int round = 0; round < rounds; ++round) {
     std::vector<std::vector<float>> b;
     std::vector<const float*> p;
+    b.reserve(algo.batches_per_round());
+
     for (int k = 0; k < algo.batches_per_round(); ++k) b.push_back(batch(algo.batch_size(), rng));
+    p.reserve(b.size());
+
     for (auto& x : b) p.push_back(x.data());
     algo.update_round(p.data());
   }
@@ -86,8 +90,9 @@ class CapturedLog {
   ~CapturedLog() { spdlog::set_default_logger(previous_); }
   int lines_with(const std::string& text) const {
     int n = 0;
-    for (const std::string& line : sink_->last_formatted())
+    for (const std::string& line : sink_->last_formatted()) {
       n += line.find(text) != std::string::npos;
+    }
     return n;
   }
 

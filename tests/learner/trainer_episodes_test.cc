@@ -211,8 +211,9 @@ TEST(TrainerEpisodes, PeriodicEvaluationGoesIntoTheMetricsCsv) {
   std::getline(csv, line);
   const auto header = split(line);
   auto column = [&](const std::string& name) {
-    for (size_t i = 0; i < header.size(); ++i)
+    for (size_t i = 0; i < header.size(); ++i) {
       if (header[i] == name) return static_cast<int>(i);
+    }
     ADD_FAILURE() << "no column " << name << " in " << line;
     return 0;
   };
@@ -232,8 +233,9 @@ TEST(TrainerEpisodes, PeriodicEvaluationGoesIntoTheMetricsCsv) {
   // Row by row, the evaluation shown is the last one made: 0 (none yet), then >= 10, >= 20 ...
   EXPECT_EQ(eval_episodes.front(), 0.0);
   EXPECT_GE(eval_episodes.back(), 30.0);
-  for (size_t i = 1; i < eval_episodes.size(); ++i)
+  for (size_t i = 1; i < eval_episodes.size(); ++i) {
     EXPECT_GE(eval_episodes[i], eval_episodes[i - 1]);
+  }
 }
 
 }  // namespace

@@ -158,6 +158,8 @@ CriticCase make_case(const nn::AttentionCritic& critic, int batch, uint64_t seed
 
 std::vector<Doubles> to_doubles(const std::vector<std::vector<float>>& v) {
   std::vector<Doubles> out;
+  out.reserve(v.size());
+
   for (const auto& x : v) out.emplace_back(x.begin(), x.end());
   return out;
 }

@@ -20,8 +20,9 @@ const TransitionLayout kLayout{2, 3, 5};  // row width 2*3 + 2*5 + 2 + 2*3 + 2 +
 std::vector<float> rows_from(int first, int count) {
   std::vector<float> rows(static_cast<size_t>(count) * kLayout.row_width());
   for (int i = 0; i < count; ++i) {
-    for (int k = 0; k < kLayout.row_width(); ++k)
+    for (int k = 0; k < kLayout.row_width(); ++k) {
       rows[i * kLayout.row_width() + k] = first + i + 0.001f * k;
+    }
   }
   return rows;
 }

@@ -48,8 +48,9 @@ std::vector<float> rollout(VectorEnv& env, int steps) {
 TEST(MakeEnv, KnowsTheFourScenarios) {
   EXPECT_EQ(scenario_names(), (std::vector<std::string>{"simple_spread", "sparse_spread",
                                                         "sparse_domain", "turtlebot3_nav"}));
-  for (const std::string& name : scenario_names())
+  for (const std::string& name : scenario_names()) {
     EXPECT_EQ(make(name, 2, 1)->spec().scenario, name);
+  }
 }
 
 TEST(MakeEnv, UnknownScenarioNamesItAndTheKnownOnes) {
@@ -118,8 +119,9 @@ TEST(Episodes, FixedLengthMetricsAndReset) {
         EXPECT_EQ(env->episode_step()[e], s);
         EXPECT_EQ(env->episode_done()[e], s == spec.episode_length ? 1 : 0);
         EXPECT_EQ(env->terminal()[e], 0);
-        for (int a = 1; a < spec.n_agents; ++a)
+        for (int a = 1; a < spec.n_agents; ++a) {
           EXPECT_EQ(env->rewards()[a * 3 + e], env->rewards()[e]);
+        }
       }
     }
     for (int e = 0; e < 3; ++e) {

@@ -38,9 +38,11 @@ EnvOptions options(int envs, uint64_t seed, const std::string& fidelity = "plana
 // One-hot actions [agent][env][5]: every robot of every env takes `choice[robot]`.
 std::vector<float> actions_for(int envs, const std::array<int, kRobots>& choice) {
   std::vector<float> a(static_cast<size_t>(kRobots * envs * kActionDim), 0.0f);
-  for (int r = 0; r < kRobots; ++r)
-    for (int e = 0; e < envs; ++e)
+  for (int r = 0; r < kRobots; ++r) {
+    for (int e = 0; e < envs; ++e) {
       a[(static_cast<size_t>(r) * envs + e) * kActionDim + choice[r]] = 1;
+    }
+  }
   return a;
 }
 
@@ -234,7 +236,6 @@ TEST_P(Lidar, RangesMatchWallsAndRobotsAnalytically) {
 }
 
 TEST_P(Lidar, NoHitReadsMaxRangeAndObservationsAreScaled) {
-  const NavParams p;
   auto env = std::make_unique<NavEnv>(
       options(1, 1, GetParam() == Fidelity::kPlanar ? "planar" : "dynamic"));
   // Diagonal beams from the centre meet the walls at 2.83 m; axis beams at 2 m. Move to

@@ -28,7 +28,7 @@ class CliDirTest : public ::testing::Test {
   void TearDown() override { std::filesystem::remove_all(dir_); }
   // Writes `text` to dir_/name (creating the folders on the way) and returns the path.
   std::string write(const std::string& name, const std::string& text) {
-    const std::string path = dir_ + "/" + name;
+    std::string path = dir_ + "/" + name;
     make_dirs(std::filesystem::path(path).parent_path().string());
     write_file_atomic(path, text);
     return path;

@@ -63,6 +63,12 @@ class VariedLengthEnv final : public sim::VectorEnv {
                                                    int episodes) {
     Rng rng = Rng::derive(options.seed, options.stream_base + static_cast<uint64_t>(env));
     std::vector<std::pair<int, double>> out;
+    out.reserve(episodes);
+
+    out.reserve(episodes);
+
+    out.reserve(episodes);
+
     for (int j = 0; j < episodes; ++j) out.push_back(draw(rng));
     return out;
   }

@@ -3,7 +3,7 @@
 // launched learner counts as `cimarl train` does; tests/cli/nonfinite_cli_test.cc checks the
 // metrics.csv columns). The run then stalls: the huge but finite actors act with NaN, replay
 // drops those transitions as non_finite and the learner waits; status.jsonl shows that too.
-#include <signal.h>
+#include <csignal>
 
 #include <chrono>
 #include <cmath>
@@ -36,8 +36,8 @@ TEST(SystemLaunchNonFinite, SkippedStepsAreCountedInStatusJsonl) {
   for (const char* s :
        {"train.actor_lr=1e30", "train.batch_size=64", "train.warmup_transitions=200",
         "dds.status_period_ms=100", "dds.checkpoint_period_s=1"}) {
-    args.push_back("--set");
-    args.push_back(s);
+    args.emplace_back("--set");
+    args.emplace_back(s);
   }
   LaunchProcess launch(args, run + "/launch.out");
   auto nonfinite = [&](const char* kind) -> int64_t {

@@ -3,10 +3,10 @@
 // its snapshot), of the learner (resumes from its checkpoint with the same update count and
 // weight version). Assertions are on the counters launch writes to status.jsonl.
 #include <fcntl.h>
-#include <signal.h>
 #include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <csignal>
 
 #include <chrono>
 #include <fstream>
@@ -49,7 +49,7 @@ TEST(SystemLaunch, SurvivesKilledWorkerReplayAndLearner) {
   std::vector<std::string> args =
       launch_argv(run, test_domain(2), 2, {"--episodes", "10000000", "--eval-episodes", "50"});
   for (const auto& s : sets) {
-    args.push_back("--set");
+    args.emplace_back("--set");
     args.push_back(s);
   }
   LaunchProcess launch(args, run + "/launch.out");

@@ -1,9 +1,9 @@
 // `cimarl launch`'s watchdog: a child that stops reporting (here the learner, SIGSTOPped) is
 // killed and restarted under the restart rules, with the reason in launch's log; and the
 // bounds of --grace and --hang-timeout are checked before anything starts.
-#include <signal.h>
 #include <sys/types.h>
 #include <unistd.h>
+#include <csignal>
 
 #include <chrono>
 #include <filesystem>
@@ -37,8 +37,8 @@ TEST(SystemLaunchWatchdog, KillsAndRestartsAStoppedLearner) {
                    "--busy-timeout", "4", "--restart-delay", "0.1"});
   for (const char* s : {"train.batch_size=128", "train.warmup_transitions=500",
                         "dds.checkpoint_period_s=1", "dds.status_period_ms=100"}) {
-    args.push_back("--set");
-    args.push_back(s);
+    args.emplace_back("--set");
+    args.emplace_back(s);
   }
   LaunchProcess launch(args, run + "/launch.out");
   auto counter = [&](const char* key) -> int64_t {

@@ -8,8 +8,8 @@
 // nothing, so what it queues and refuses depends on the order of arrival only (one writer:
 // the order written); the others are counted by tables that nothing else changes meanwhile.
 // Where DDS alone decides (reader resource limits), the test asserts that the writer waited.
-#include <signal.h>
 #include <unistd.h>
+#include <csignal>
 
 #include <algorithm>
 #include <atomic>
@@ -240,7 +240,7 @@ TEST(SystemRogueFlood, TablesStayBoundedRefusalsAreCountedTrainingGoesOn) {
     q.run_id = const_cast<char*>(ctx.identity.run_id.c_str());
     q.fingerprint = ctx.identity.fingerprint;
     for (int i = 0; i < 40 + static_cast<int>(kFakeLearners); ++i) {
-      q.request_id = static_cast<uint64_t>(i + 1);
+      q.request_id = static_cast<uint64_t>(i) + 1;
       q.batch_size = i < 10 ? 65 : 64;
       q.n_batches = i >= 10 && i < 20 ? round + 1 : 1;
       q.learner_id = i < 40 ? 1 : 1000 + static_cast<uint32_t>(i - 40);

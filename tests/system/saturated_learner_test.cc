@@ -64,8 +64,9 @@ TEST(SystemLearner, StatusCountersAdvanceOnTheirPeriodWhileSaturated) {
       row[l.act_offset() + k] =
           0.2f * std::sin(0.3f * static_cast<float>(t * l.joint_act_dim() + k));
     }
-    for (int j = 0; j < l.n_agents; ++j)
+    for (int j = 0; j < l.n_agents; ++j) {
       row[l.reward_offset(j)] = -0.01f * ((t * l.n_agents + j) % 7);
+    }
   }
 
   LearnerServiceOptions options;

@@ -3,8 +3,8 @@
 // transitions take no part; the payload on the wire is encrypted (Cyclone's own packet
 // capture of this process, with a plain run as the control). Refused peers never match, so
 // the assertions are on matched counts and on the counters launch writes to status.jsonl.
-#include <signal.h>
 #include <sys/stat.h>
+#include <csignal>
 
 #include <algorithm>
 #include <chrono>
@@ -55,11 +55,11 @@ class LaunchedRun {
         {"--episodes", "10000000", "--eval-episodes", "10", "--set", "train.batch_size=128",
          "--set", "train.warmup_transitions=500", "--set", "dds.status_period_ms=100"});
     if (!secure_dir.empty()) {
-      args.push_back("--secure");
+      args.emplace_back("--secure");
       args.push_back(secure_dir);
     }
     if (!run_id.empty()) {
-      args.push_back("--run-id");
+      args.emplace_back("--run-id");
       args.push_back(run_id);
     }
     process_ = std::make_unique<LaunchProcess>(args, dir_ + "/launch.out");

@@ -3,9 +3,9 @@
 #pragma once
 
 #include <fcntl.h>
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <csignal>
 
 #include <chrono>
 #include <filesystem>
@@ -72,6 +72,26 @@ class LaunchProcess {
       dup2(fd, STDOUT_FILENO);
       dup2(fd, STDERR_FILENO);
       std::vector<char*> argv;
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
+      argv.reserve(args.size());
+
       for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
       argv.push_back(nullptr);
       execv(argv[0], argv.data());

@@ -75,8 +75,8 @@ class SparseDomainScenario final : public Scenario {
     for (size_t e = static_cast<size_t>(begin); e < static_cast<size_t>(end); ++e) {
       const Occupancy o = occupancy(state, e);
       double shared = 0.0;
-      for (int k = 0; k < kAreas; ++k) {
-        shared += o.inside[k] >= 2 ? 1.0 : (o.inside[k] == 1 ? 0.1 : 0.0);
+      for (const int inside : o.inside) {
+        shared += inside >= 2 ? 1.0 : (inside == 1 ? 0.1 : 0.0);
       }
       for (int a = 0; a < kAgents; ++a) {
         for (int b = a + 1; b < kAgents; ++b) shared -= collide(state, e, a, b) ? 1.0 : 0.0;

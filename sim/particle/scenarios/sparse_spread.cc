@@ -45,8 +45,9 @@ class SparseSpreadScenario final : public SimpleSpreadScenario {
       spread_terms(state, first, count, terms);
       for (size_t e = 0; e < count; ++e) {
         double shared = 0.0;
-        for (int l = 0; l < kLandmarks; ++l)
-          shared += terms.nearest[l][e] < kCoveredBelow ? 1.0 : 0.0;
+        for (const auto& landmark : terms.nearest) {
+          shared += landmark[e] < kCoveredBelow ? 1.0 : 0.0;
+        }
         shared -= terms.pair_hit[0][e] + terms.pair_hit[1][e] + terms.pair_hit[2][e];
         for (int a = 0; a < kAgents; ++a) reward[a * m + first + e] = shared;
       }
@@ -86,12 +87,15 @@ class SparseSpreadScenario final : public SimpleSpreadScenario {
 }  // namespace
 
 std::unique_ptr<Scenario> make_sparse_spread_scenario(const std::string& variant) {
-  if (variant.empty() || variant == "team")
+  if (variant.empty() || variant == "team") {
     return std::make_unique<SparseSpreadScenario>(SpreadReward::kTeam);
-  if (variant == "individual")
+  }
+  if (variant == "individual") {
     return std::make_unique<SparseSpreadScenario>(SpreadReward::kIndividual);
-  if (variant == "individual_touch")
+  }
+  if (variant == "individual_touch") {
     return std::make_unique<SparseSpreadScenario>(SpreadReward::kIndividualTouch);
+  }
   throw std::invalid_argument("field env.reward_variant = '" + variant +
                               "': unknown for sparse_spread (known: team, individual, "
                               "individual_touch)");

@@ -13,8 +13,9 @@ namespace {
 
 uint32_t le32(const std::string& s, size_t at) {
   uint32_t v = 0;
-  for (size_t i = 0; i < 4; ++i)
+  for (size_t i = 0; i < 4; ++i) {
     v |= static_cast<uint32_t>(static_cast<unsigned char>(s[at + i])) << (8 * i);
+  }
   return v;
 }
 
