@@ -25,6 +25,8 @@
 #include <string>
 #include <thread>
 #include <tuple>
+#include <utility>
+
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -78,9 +80,12 @@ struct StatusCopy {
 
 class Launcher {
  public:
-  Launcher(const LaunchOptions& options, config::ExperimentConfig cfg, std::string run_dir,
+  Launcher(LaunchOptions options, config::ExperimentConfig cfg, std::string run_dir,
            const std::atomic<bool>& stop)
-      : options_(options), cfg_(std::move(cfg)), run_dir_(std::move(run_dir)), stop_(stop) {
+      : options_(std::move(options)),
+        cfg_(std::move(cfg)),
+        run_dir_(std::move(run_dir)),
+        stop_(stop) {
     char buf[4096];
     const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
     if (n <= 0) throw std::runtime_error("cannot read /proc/self/exe");
@@ -144,25 +149,25 @@ std::vector<std::string> Launcher::child_argv(const Child& c) const {
                                    "--max-participants",
                                    std::to_string(options_.max_participants)};
   if (!cfg_.dds().config_file().empty()) {
-    argv.push_back("--dds-config");
+    argv.emplace_back("--dds-config");
     argv.push_back(cfg_.dds().config_file());
   }
   if (!options_.secure.empty()) {  // each child uses its own role's identity
-    argv.push_back("--secure");
+    argv.emplace_back("--secure");
     argv.push_back(options_.secure);
   }
   if (c.role == "worker") {
-    argv.push_back("--worker-id");
+    argv.emplace_back("--worker-id");
     argv.push_back(std::to_string(c.worker_id));
-    argv.push_back("--incarnation");
+    argv.emplace_back("--incarnation");
     argv.push_back(std::to_string(c.restarts));
     // Its share of the run's episodes, so the run stops at the count asked for.
     const int64_t total = cfg_.train().episodes(), workers = options_.workers;
-    argv.push_back("--max-episodes");
+    argv.emplace_back("--max-episodes");
     argv.push_back(std::to_string(total / workers + (c.worker_id < total % workers ? 1 : 0)));
   }
-  argv.push_back("--out");   // every role: the learner and replay keep their state there,
-  argv.push_back(run_dir_);  // workers their TensorBoard events (tb/worker<id>/)
+  argv.emplace_back("--out");  // every role: the learner and replay keep their state there,
+  argv.push_back(run_dir_);    // workers their TensorBoard events (tb/worker<id>/)
   return argv;
 }
 
@@ -187,6 +192,7 @@ void Launcher::spawn(Child& c) {
     // Nothing of the launcher's reaches the role: its DDS sockets stay its own.
     close_range(3, ~0U, 0);
     std::vector<char*> cargv;
+    cargv.reserve(argv.size() + 1);
     for (const auto& a : argv) cargv.push_back(const_cast<char*>(a.c_str()));
     cargv.push_back(nullptr);
     execv(exe_.c_str(), cargv.data());
@@ -538,12 +544,13 @@ int Launcher::run() {
   const int jsonl_fd =
       open(jsonl_path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
   std::FILE* jsonl = jsonl_fd < 0 ? nullptr : fdopen(jsonl_fd, "a");
-  if (jsonl == nullptr)
+  if (jsonl == nullptr) {
     throw std::runtime_error(jsonl_path + ": cannot open: " + std::strerror(errno));
+  }
   double next_line = monotonic_seconds() + 1.0;
   bool reached = false;
   auto write_line = [&](bool final_line) {
-    const nlohmann::json s = combined();
+    nlohmann::json s = combined();
     if (std::fprintf(jsonl, "%s\n", s.dump().c_str()) < 0 || std::fflush(jsonl) != 0) {
       throw std::runtime_error(jsonl_path + ": write failed: " + std::strerror(errno));
     }

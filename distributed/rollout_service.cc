@@ -24,7 +24,7 @@ double mean(const std::vector<double>& v) {
 }  // namespace
 
 RolloutService::RolloutService(const ServiceContext& ctx, const dds::Participant& participant,
-                               RolloutServiceOptions options)
+                               const RolloutServiceOptions& options)
     : ctx_(ctx),
       options_(options),
       transitions_writer_(participant),
@@ -113,8 +113,9 @@ void RolloutService::take_messages() {
   if (weights_waiting_) {  // between steps: the next step acts with the new actors
     worker_->set_policy(next_weights_, next_version_);
     weights_waiting_ = false;
-    if (!has_weights_)
+    if (!has_weights_) {
       spdlog::info("worker {}: got weights version {}", options_.worker_id, next_version_);
+    }
     write_weights_scalars();
     has_weights_ = true;
   }

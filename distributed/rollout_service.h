@@ -53,7 +53,7 @@ struct RolloutCounters {
 class RolloutService {
  public:
   RolloutService(const ServiceContext& ctx, const dds::Participant& participant,
-                 RolloutServiceOptions options);
+                 const RolloutServiceOptions& options);
   ~RolloutService();
 
   // Steps and publishes until `stop`, then publishes what is pending.

@@ -122,9 +122,9 @@ Trainer::~Trainer() = default;
 
 void Trainer::update_round() {
   for (int u = 0; u < cfg_.train().updates_per_round(); ++u) {
-    for (size_t k = 0; k < batches_.size(); ++k) {
+    for (auto& batch : batches_) {
       replay_->sample_indices(sample_rng_, algorithm_->batch_size(), indices_.data());
-      replay_->gather(indices_.data(), algorithm_->batch_size(), batches_[k].data());
+      replay_->gather(indices_.data(), algorithm_->batch_size(), batch.data());
     }
     algorithm_->update_round(batch_ptrs_.data());
   }
@@ -185,8 +185,9 @@ void Trainer::run(int64_t total_episodes) {
     }
     if (opt_.write_files && episodes_ >= next_checkpoint_ && episodes_ < total_episodes) {
       save(false);
-      while (next_checkpoint_ <= episodes_)
+      while (next_checkpoint_ <= episodes_) {
         next_checkpoint_ += cfg_.train().checkpoint_every_episodes();
+      }
     }
     if (opt_.progress && seconds_since(last_progress_) > 0.5) print_progress(false);
     if (opt_.stop != nullptr && opt_.stop->load()) {
