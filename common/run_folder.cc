@@ -33,7 +33,9 @@ bool is_role_lock(const std::string& name) {
 // writes its process id into the file, so a refusal can name it (as "in use by `whom`").
 int lock_file(const std::string& path, const std::string& dir, const std::string& whom) {
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error(path + ": cannot open the lock: " + std::strerror(errno));
+  if (fd < 0) {
+    throw std::runtime_error(path + ": cannot open the lock: " + std::strerror(errno));
+  }
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     char holder[32] = {0};

@@ -119,25 +119,25 @@ std::vector<std::string> Launcher::child_argv(const SupervisedChild& c) const {
                                    "--max-participants",
                                    std::to_string(options_.max_participants)};
   if (!cfg_.dds().config_file().empty()) {
-    argv.push_back("--dds-config");
+    argv.emplace_back("--dds-config");
     argv.push_back(cfg_.dds().config_file());
   }
   if (!options_.secure.empty()) {  // each child uses its own role's identity
-    argv.push_back("--secure");
+    argv.emplace_back("--secure");
     argv.push_back(options_.secure);
   }
   if (c.role == "worker") {
-    argv.push_back("--worker-id");
+    argv.emplace_back("--worker-id");
     argv.push_back(std::to_string(c.worker_id));
-    argv.push_back("--incarnation");
+    argv.emplace_back("--incarnation");
     argv.push_back(std::to_string(c.restarts));
     // Its share of the run's episodes, so the run stops at the count asked for.
     const int64_t total = cfg_.train().episodes(), workers = options_.workers;
-    argv.push_back("--max-episodes");
+    argv.emplace_back("--max-episodes");
     argv.push_back(std::to_string(total / workers + (c.worker_id < total % workers ? 1 : 0)));
   }
-  argv.push_back("--out");   // every role: the learner and replay keep their state there,
-  argv.push_back(run_dir_);  // workers their TensorBoard events (tb/worker<id>/)
+  argv.emplace_back("--out");  // every role: the learner and replay keep their state there,
+  argv.push_back(run_dir_);    // workers their TensorBoard events (tb/worker<id>/)
   return argv;
 }
 
@@ -265,8 +265,9 @@ LaunchOutcome Launcher::run() {
   const int jsonl_fd =
       open(jsonl_path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
   std::FILE* jsonl = jsonl_fd < 0 ? nullptr : fdopen(jsonl_fd, "a");
-  if (jsonl == nullptr)
+  if (jsonl == nullptr) {
     throw std::runtime_error(jsonl_path + ": cannot open: " + std::strerror(errno));
+  }
   double next_line = monotonic_seconds() + 1.0;
   bool reached = false;
   auto write_line = [&](bool final_line) {

@@ -36,8 +36,8 @@ TEST(SystemLaunchNonFinite, BlownUpActorsStopTheRunNamingTheAgent) {
   for (const char* s :
        {"train.actor_lr=1e30", "train.batch_size=64", "train.warmup_transitions=200",
         "dds.status_period_ms=100", "dds.checkpoint_period_s=1"}) {
-    args.push_back("--set");
-    args.push_back(s);
+    args.emplace_back("--set");
+    args.emplace_back(s);
   }
   LaunchProcess launch(args, run + "/launch.out");
   const int code = launch.wait_exit(seconds(120));
