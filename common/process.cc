@@ -41,8 +41,9 @@ int open_output(const std::string& path, bool truncate) {
 std::string self_exe() {
   char buf[4096];
   const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (n <= 0)
+  if (n <= 0) {
     throw std::runtime_error("cannot read /proc/self/exe: " + std::string(strerror(errno)));
+  }
   return std::string(buf, static_cast<size_t>(n));
 }
 

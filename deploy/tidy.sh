@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # clang-tidy over every C++ source the build compiles in the project's directories (common/,
-# nn/, sim/, replay/, actor/, learner/, distributed/, cli/, tests/, bench/; generated code
+# nn/, sim/, replay/, actor/, learner/, driver/, distributed/, ros2/, cli/, tests/, bench/; generated code
 # under build/ is left out), with the checks of .clang-tidy (the kept ones, and why the others
 # are off) and warnings as errors. deploy/test.sh runs it after the test suite.
 #   bash deploy/tidy.sh [BUILD_DIR]   (default: ./build; needs its compile_commands.json)
@@ -29,7 +29,8 @@ status=0
 # The build's own flags are GCC's: clang leaves the ones it does not know alone.
 "$runner" -j "${CIMARL_TIDY_JOBS:-2}" -p "$build" -clang-tidy-binary "$tidy" -quiet \
   -extra-arg=-Wno-unknown-warning-option \
-  "^$root/(common|nn|sim|replay|actor|learner|distributed|cli|tests|bench)/" >"$log" 2>&1 ||
+  -header-filter "^$root/(common|nn|sim|replay|actor|learner|driver|distributed|ros2|cli|tests|bench)/" \
+  "^$root/(common|nn|sim|replay|actor|learner|driver|distributed|ros2|cli|tests|bench)/" >"$log" 2>&1 ||
   status=$?
 files=$(grep -cE "^[^ ]*clang-tidy[^ ]* " "$log" || true)
 # Each finding once (a header's findings come with every file that includes it).

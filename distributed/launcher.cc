@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -57,15 +58,16 @@ SupervisorOptions supervisor_options(const LaunchOptions& o, const std::string& 
 
 std::vector<uint32_t> worker_ids(int workers) {
   std::vector<uint32_t> ids;
+  ids.reserve(static_cast<size_t>(std::max(workers, 0)));
   for (int k = 0; k < workers; ++k) ids.push_back(static_cast<uint32_t>(k));
   return ids;
 }
 
 class Launcher {
  public:
-  Launcher(const LaunchOptions& options, config::ExperimentConfig cfg, std::string run_dir,
+  Launcher(LaunchOptions options, config::ExperimentConfig cfg, std::string run_dir,
            const std::atomic<bool>& stop)
-      : options_(options),
+      : options_(std::move(options)),
         cfg_(std::move(cfg)),
         run_dir_(std::move(run_dir)),
         stop_(stop),
@@ -272,7 +274,7 @@ LaunchOutcome Launcher::run() {
   bool reached = false;
   auto write_line = [&](bool final_line) {
     read_replay_report();
-    const StatusLine s = status_line();
+    StatusLine s = status_line();
     if (std::fprintf(jsonl, "%s\n", to_json(s).dump().c_str()) < 0 || std::fflush(jsonl) != 0) {
       throw std::runtime_error(jsonl_path + ": write failed: " + std::strerror(errno));
     }

@@ -106,9 +106,9 @@ Trainer::~Trainer() = default;
 void Trainer::update_round() {
   const int batch_size = driver_->algorithm().batch_size();
   driver_->update_round([&](int /*update*/) {
-    for (size_t k = 0; k < batches_.size(); ++k) {
+    for (auto& batche : batches_) {
       replay_->sample_indices(sample_rng_, batch_size, indices_.data());
-      replay_->gather(indices_.data(), batch_size, batches_[k].data());
+      replay_->gather(indices_.data(), batch_size, batche.data());
     }
     return batch_ptrs_.data();
   });

@@ -40,7 +40,7 @@ std::vector<uint8_t> serialize(const T& sample) {
 template <class T>
 class OwnedSample {
  public:
-  OwnedSample() : sample_{} {}
+  OwnedSample() = default;
   ~OwnedSample() { dds_sample_free(&sample_, MessageTraits<T>::descriptor(), DDS_FREE_CONTENTS); }
   OwnedSample(const OwnedSample&) = delete;
   OwnedSample& operator=(const OwnedSample&) = delete;
@@ -53,7 +53,7 @@ class OwnedSample {
   const T& get() const { return sample_; }
 
  private:
-  T sample_;
+  T sample_{};
 };
 
 }  // namespace cimarl::ros2

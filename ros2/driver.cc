@@ -101,8 +101,9 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
   options.validate();
   const tb3::NavParams params;  // the simulator's robot, sensor and rules
   std::vector<std::array<double, 2>> file_goals;
-  if (!options.goals_file.empty())
+  if (!options.goals_file.empty()) {
     file_goals = read_goals_file(options.goals_file, options.robots.size());
+  }
   const dds::Participant participant(options.participant);
   std::vector<Robot> robots(options.robots.size());
   const dds_entity_t waitset =
@@ -204,8 +205,9 @@ int run_drive(TurtleBot3Policy& policy, const DriveOptions& options, const std::
           robot.new_scan = true;
           ++robot.scans;
         } catch (const std::invalid_argument& e) {
-          if (robot.bad_scans++ == 0)
+          if (robot.bad_scans++ == 0) {
             spdlog::warn("drive: {}/scan refused: {}", robot.ns, e.what());
+          }
         }
       });
       robot.odom_reader->take([&](const Odometry& o, const dds_sample_info_t&) {

@@ -96,10 +96,10 @@ std::string hex32(uint32_t v) {
 }  // namespace
 
 uint32_t crc32_iso(const void* data, size_t n, uint32_t crc) {
-  static const std::array<uint32_t, 256> table = make_crc_table();
+  static const std::array<uint32_t, 256> kTable = make_crc_table();
   const auto* p = static_cast<const uint8_t*>(data);
   crc = ~crc;
-  for (size_t i = 0; i < n; ++i) crc = table[(crc ^ p[i]) & 0xff] ^ (crc >> 8);
+  for (size_t i = 0; i < n; ++i) crc = kTable[(crc ^ p[i]) & 0xff] ^ (crc >> 8);
   return ~crc;
 }
 
@@ -366,8 +366,9 @@ McapContents read_mcap(const std::string& path) {
       if (!compression.empty()) fail(pos, "chunk compressed with '" + compression + "'");
       const uint64_t n = c.get<uint64_t>();
       std::string records = c.bytes(n);
-      if (n != size)
+      if (n != size) {
         fail(pos, "chunk of " + std::to_string(n) + " bytes says " + std::to_string(size));
+      }
       const uint32_t computed = crc32_iso(records.data(), records.size());
       if (crc != 0 && crc != computed) {
         fail(pos, "chunk CRC " + hex32(computed) + ", stored " + hex32(crc));

@@ -15,7 +15,7 @@ struct Definition {
 
 // The fields of the ROS 2 (Humble, Jazzy) definitions, in order; the types' short names.
 const std::map<std::string, Definition>& definitions() {
-  static const std::map<std::string, Definition> d = {
+  static const std::map<std::string, Definition> kD = {
       {"builtin_interfaces/Time", {"int32 sec\nuint32 nanosec\n", {}}},
       {"builtin_interfaces/Duration", {"int32 sec\nuint32 nanosec\n", {}}},
       {"std_msgs/Header",
@@ -80,7 +80,7 @@ const std::map<std::string, Definition>& definitions() {
       {"visualization_msgs/MarkerArray",
        {"visualization_msgs/Marker[] markers\n", {"visualization_msgs/Marker"}}},
   };
-  return d;
+  return kD;
 }
 
 }  // namespace

@@ -145,7 +145,7 @@ RecordResult record_mcap(TurtleBot3Policy& policy, const RecordOptions& options)
       policy.act(obs, command);
       actions.fill(0.0f);
       for (int r = 0; r < n; ++r) {
-        actions[static_cast<size_t>(r * tb3::kActionDim + command[r])] = 1.0f;
+        actions[static_cast<size_t>(r) * tb3::kActionDim + static_cast<size_t>(command[r])] = 1.0f;
         if (env.outcome(0, r) == tb3::Outcome::kMoving) {
           command_velocity(params, command[r], &v[r], &w[r]);
         } else {

@@ -125,8 +125,9 @@ SimRobotsResult run_sim_robots(const config::ExperimentConfig& cfg, const SimRob
     const tb3::NavParams& params = env.params();
     std::vector<std::array<double, 2>> goals(n);
     std::vector<GoalState> states(n, GoalState::kOpen);
-    for (size_t r = 0; r < n; ++r)
+    for (size_t r = 0; r < n; ++r) {
       goals[r] = {env.goal(0, static_cast<int>(r))[0], env.goal(0, static_cast<int>(r))[1]};
+    }
     const int64_t episode_stamp = wall_time_ns();
     static const std::string kOdom = kOdomFrame;
     const auto publish_goals = [&]() {

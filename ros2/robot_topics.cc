@@ -35,7 +35,7 @@ std::vector<std::string> parse_robots(const std::string& list, size_t count) {
 
 CmdVelWriter::CmdVelWriter(const dds::Participant& participant, const std::string& ns,
                            CmdVelType type)
-    : type_(type), frame_(ns + "/base_footprint") {
+    : frame_(ns + "/base_footprint") {
   const std::string topic = topic_name(ns, "cmd_vel");
   if (type == CmdVelType::kTwist) {
     twist_ = std::make_unique<TopicWriter<Twist>>(participant, topic, QosProfile::kDefault);

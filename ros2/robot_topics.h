@@ -30,7 +30,6 @@ class CmdVelWriter {
   uint32_t matched_readers() const;
 
  private:
-  CmdVelType type_;
   std::string frame_;
   std::unique_ptr<TopicWriter<Twist>> twist_;
   std::unique_ptr<TopicWriter<TwistStamped>> stamped_;

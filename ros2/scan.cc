@@ -53,13 +53,10 @@ ResampledScan resample_scan(const ScanView& scan, const tb3::NavParams& params) 
       ++out.uncovered;
     } else {
       const float raw = scan.ranges[index];
-      if (std::isnan(raw)) {
-        r = static_cast<float>(params.range_max);
-        ++out.invalid;
-      } else if (raw == -std::numeric_limits<float>::infinity()) {
+      if (raw == -std::numeric_limits<float>::infinity()) {
         r = static_cast<float>(params.range_min);
         ++out.invalid;
-      } else if (raw > scan.range_max || raw < scan.range_min) {  // +inf included
+      } else if (std::isnan(raw) || raw > scan.range_max || raw < scan.range_min) {  // +inf too
         r = static_cast<float>(params.range_max);
         ++out.invalid;
       } else {

@@ -314,6 +314,7 @@ TEST(ReportCharts, EachEvaluationScheduleGivesOnePointPerEvaluation) {
   run.metrics = t;
   const std::vector<report::ChartGroup> groups = report::learning_curves(run);
   std::vector<std::string> names;
+  names.reserve(groups.size());
   for (const auto& g : groups) names.push_back(g.name);
   ASSERT_EQ(names, (std::vector<std::string>{"train", "eval", "eval2"}));
   ASSERT_EQ(groups[2].charts.size(), 1u);  // eval2/episode itself is no chart

@@ -3,7 +3,6 @@
 // holder, before it creates a DDS participant or touches the folder's files.
 #include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -20,16 +19,7 @@ using RoleFolderCli = testing::CliDirTest;
 
 // Runs `cimarl ARGS` bounded in time (a role that did start would run until stopped).
 testing::RunResult run_bounded(const std::string& args) {
-  const std::string command =
-      "timeout -s KILL 60 " + std::string(CIMARL_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {-1, "popen failed"};
-  std::string output;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  return testing::run_shell("timeout -s KILL 60 " + std::string(CIMARL_BINARY) + " " + args);
 }
 
 TEST_F(RoleFolderCli, ASecondWriterOfARoleIsRefusedNamingTheHolder) {

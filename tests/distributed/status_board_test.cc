@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -26,7 +27,7 @@ struct Status {
   cimarl_msg_Status msg{};
   std::string role;
   std::vector<double> metrics;
-  Status(const std::string& r, uint64_t instance, int32_t pid) : role(r) {
+  Status(std::string r, uint64_t instance, int32_t pid) : role(std::move(r)) {
     msg.role = role.data();
     msg.instance_id = instance;
     msg.process_id = pid;

@@ -4,9 +4,9 @@
 // checked at chosen instants; only the children's exits are waited for.
 #include "distributed/supervisor.h"
 
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <csignal>
 
 #include <chrono>
 #include <filesystem>

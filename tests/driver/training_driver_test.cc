@@ -68,6 +68,7 @@ TEST(TrainingDriver, UpdateRoundDoesTheConfiguredUpdatesOnTheGivenBatches) {
   std::vector<std::vector<float>> batches(
       nb, std::vector<float>(static_cast<size_t>(8) * kLayout.row_width(), 0.1f));
   std::vector<const float*> ptrs;
+  ptrs.reserve(batches.size());
   for (const auto& b : batches) ptrs.push_back(b.data());
   std::vector<int> asked;
   d.update_round([&](int u) {

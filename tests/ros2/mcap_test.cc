@@ -26,7 +26,7 @@ namespace {
 using nlohmann::json;
 
 std::string temp_dir() {
-  const std::string d = testing::temp_dir("mcap");
+  std::string d = testing::temp_dir("mcap");
   EXPECT_FALSE(d.empty());
   return d;
 }

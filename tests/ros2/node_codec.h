@@ -12,6 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/support/run_cli.h"
+
 namespace cimarl::ros2::testing {
 
 inline std::string js_dir() { return std::string(CIMARL_SOURCE_DIR) + "/tests/ros2/js"; }
@@ -27,22 +29,11 @@ inline std::string node_missing() {
   return "";
 }
 
-struct NodeResult {
-  int exit_code;
-  std::string output;
-};
+using NodeResult = ::cimarl::testing::RunResult;
 
 // `node tests/ros2/js/<script> <args>`, at most 120 s.
 inline NodeResult run_node(const std::string& script, const std::string& args) {
-  const std::string command = "timeout 120 node " + js_dir() + "/" + script + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {-1, "popen failed"};
-  std::string output;
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  return ::cimarl::testing::run_shell("timeout 120 node " + js_dir() + "/" + script + " " + args);
 }
 
 inline std::string temp_dir(const std::string& tag) {

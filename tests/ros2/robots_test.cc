@@ -123,7 +123,7 @@ class FakeRobots {
       odoms_.push_back(std::make_unique<TopicWriter<Odometry>>(participant_, topic_name(ns, "odom"),
                                                                QosProfile::kDefault));
       cmds_.push_back(std::make_unique<CmdVelReader>(participant_, ns, type));
-      names_.push_back(ns);
+      names_.emplace_back(ns);
     }
     commands_.resize(3);
   }
@@ -171,7 +171,7 @@ class FakeRobots {
 };
 
 std::string goals_file(const std::string& dir) {
-  const std::string path = dir + "/goals.txt";
+  std::string path = dir + "/goals.txt";
   std::ofstream(path) << "# x y per robot (odom frame)\n0.5 0\n1.5, 0\n2.5 0\n";
   return path;
 }

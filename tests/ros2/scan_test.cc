@@ -163,7 +163,9 @@ TEST(Ros2Observation, EqualsTheSimulatorsForTheSameScanAndPose) {
     // A TurtleBot3 scan: 360 readings from the heading counter-clockwise; only every 15th
     // is at a simulator beam's angle, the others are decoys.
     std::vector<float> ranges(360, 0.33f);
-    for (int k = 0; k < tb3::kBeams; ++k) ranges[static_cast<size_t>(15 * k)] = beams[k];
+    for (int k = 0; k < tb3::kBeams; ++k) {
+      ranges[static_cast<size_t>(15) * static_cast<size_t>(k)] = beams[k];
+    }
     LaserScan scan{};
     scan.angle_min = 0.0f;
     scan.angle_max = static_cast<float>(kTwoPi * 359 / 360);

@@ -96,7 +96,7 @@ TypeCase type_case() {
 }
 
 const std::vector<TypeCase>& all_types() {
-  static const std::vector<TypeCase> types = {
+  static const std::vector<TypeCase> kTypes = {
       type_case<builtin_interfaces_msg_dds__Time_>(),
       type_case<builtin_interfaces_msg_dds__Duration_>(),
       type_case<std_msgs_msg_dds__Header_>(),
@@ -121,7 +121,7 @@ const std::vector<TypeCase>& all_types() {
       type_case<visualization_msgs_msg_dds__Marker_>(),
       type_case<visualization_msgs_msg_dds__MarkerArray_>(),
   };
-  return types;
+  return kTypes;
 }
 
 const TypeCase& find_type(const std::string& ros_name) {

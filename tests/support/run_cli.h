@@ -13,10 +13,10 @@ struct RunResult {
   std::string output;  // stdout and stderr
 };
 
-// Runs `cimarl <args>` (CIMARL_BINARY) and collects its output and exit status.
-inline RunResult run_cimarl(const std::string& args) {
-  const std::string command = std::string(CIMARL_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
+// Runs a shell command and collects its output (stdout and stderr) and exit status; a command
+// killed by a signal (e.g. by `timeout -s KILL`) has exit code -1.
+inline RunResult run_shell(const std::string& command) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
   if (pipe == nullptr) return {-1, "popen failed"};
   std::string output;
   char buffer[4096];
@@ -24,6 +24,11 @@ inline RunResult run_cimarl(const std::string& args) {
   while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
   const int status = pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+// Runs `cimarl <args>` (CIMARL_BINARY) and collects its output and exit status.
+inline RunResult run_cimarl(const std::string& args) {
+  return run_shell(std::string(CIMARL_BINARY) + " " + args);
 }
 
 inline std::string last_line(const std::string& text) {
