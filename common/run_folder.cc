@@ -76,6 +76,16 @@ bool holds_files(const std::string& dir, std::string* some) {
   return !names.empty();
 }
 
+// `dir` without trailing slashes; throws when something that is not a folder stands there.
+std::string folder_path(const std::string& dir_in) {
+  std::string dir = dir_in;
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  if (fs::exists(fs::symlink_status(dir)) && !fs::is_directory(fs::status(dir))) {
+    throw std::runtime_error(dir + ": exists and is not a directory");
+  }
+  return dir;
+}
+
 std::string aside_name(const std::string& dir) {
   char stamp[32];
   const std::time_t now = std::time(nullptr);
@@ -92,13 +102,8 @@ std::string aside_name(const std::string& dir) {
 std::string run_lock_path(const std::string& dir) { return dir + "/" + kLockName; }
 
 RunFolderClaim::RunFolderClaim(const std::string& dir_in, RunFolderUse use) {
-  std::string dir = dir_in;
-  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
-  const fs::file_status st = fs::symlink_status(dir);
-  if (fs::exists(st) && !fs::is_directory(fs::status(dir))) {
-    throw std::runtime_error(dir + ": exists and is not a directory");
-  }
-  if (fs::exists(st)) {
+  const std::string dir = folder_path(dir_in);
+  if (fs::exists(fs::symlink_status(dir))) {
     const int old_fd = lock_folder(dir);  // a live run's folder is never used or moved
     std::string some;
     if (use == RunFolderUse::kContinue || !holds_files(dir, &some)) {
@@ -130,11 +135,7 @@ RunFolderClaim::~RunFolderClaim() {
 }
 
 RoleLock::RoleLock(const std::string& dir_in, const std::string& role) {
-  std::string dir = dir_in;
-  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
-  if (fs::exists(fs::symlink_status(dir)) && !fs::is_directory(fs::status(dir))) {
-    throw std::runtime_error(dir + ": exists and is not a directory");
-  }
+  const std::string dir = folder_path(dir_in);
   make_dirs(dir);
   fd_ = lock_file(dir + "/" + role + ".lock", dir, "another " + role);
 }
