@@ -60,6 +60,32 @@ class ExperimentCli : public ::testing::Test {
            "entry { label: \"DDPG\" config: \"" + configs +
            "ddpg_{scenario}.pbtxt\" seeds: [1, 2] }\n" + extra_entry;
   }
+  // A one-run DDPG plan of `episodes` on sparse_spread, long enough to interrupt.
+  std::string long_plan(int episodes) {
+    const std::string configs = std::string(CIMARL_SOURCE_DIR) + "/configs/";
+    return "name: \"long\"\nout: \"" + dir_ + "/runs\"\nresults: \"" + dir_ +
+           "/R.md\"\neval_episodes: 10\nset: \"train.batch_size=64\"\n"
+           "set: \"train.warmup_transitions=200\"\nset: \"train.log_every_episodes=20\"\n"
+           "task { scenario: \"sparse_spread\" episodes: " +
+           std::to_string(episodes) + " }\nentry { label: \"DDPG\" config: \"" + configs +
+           "ddpg_{scenario}.pbtxt\" seeds: 1 reference: true }\n";
+  }
+  // `cimarl experiment PLAN [--grace G]` as a child writing stdout and stderr to `out`; its pid.
+  static pid_t start_experiment(const std::string& plan, const std::string& out,
+                                const char* grace) {
+    const pid_t pid = fork();
+    if (pid != 0) return pid;
+    const int fd = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    if (grace == nullptr) {
+      execl(CIMARL_BINARY, CIMARL_BINARY, "experiment", plan.c_str(), static_cast<char*>(nullptr));
+    } else {
+      execl(CIMARL_BINARY, CIMARL_BINARY, "experiment", plan.c_str(), "--grace", grace,
+            static_cast<char*>(nullptr));
+    }
+    _exit(127);
+  }
   std::string dir_;
 };
 
@@ -175,25 +201,10 @@ TEST_F(ExperimentCli, TinyPlanGivesResultsAndFiguresThenRedoesNothing) {
 }
 
 TEST_F(ExperimentCli, SigintStopsChildrenAndTheNextInvocationResumes) {
-  const std::string configs = std::string(CIMARL_SOURCE_DIR) + "/configs/";
-  const std::string plan =
-      write("long.pbtxt",
-            "name: \"long\"\nout: \"" + dir_ + "/runs\"\nresults: \"" + dir_ +
-                "/R.md\"\neval_episodes: 10\nset: \"train.batch_size=64\"\n"
-                "set: \"train.warmup_transitions=200\"\nset: \"train.log_every_episodes=20\"\n"
-                "task { scenario: \"sparse_spread\" episodes: 3000 }\n"
-                "entry { label: \"DDPG\" config: \"" +
-                configs + "ddpg_{scenario}.pbtxt\" seeds: 1 reference: true }\n");
+  const std::string plan = write("long.pbtxt", long_plan(3000));
   const std::string run = dir_ + "/runs/sparse_spread/DDPG_s1";
-  const pid_t pid = fork();
+  const pid_t pid = start_experiment(plan, dir_ + "/first.out", nullptr);
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = open((dir_ + "/first.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    execl(CIMARL_BINARY, CIMARL_BINARY, "experiment", plan.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Interrupt as soon as training has logged its first row (episode 20 of 3000).
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
@@ -224,26 +235,10 @@ TEST_F(ExperimentCli, SigintStopsChildrenAndTheNextInvocationResumes) {
 // A child that does not end on the stop's SIGINT (here stopped, SIGSTOP, so the signal stays
 // pending) is killed after --grace: the experiment ends instead of waiting for ever.
 TEST_F(ExperimentCli, AChildThatDoesNotStopIsKilledAfterTheGrace) {
-  const std::string configs = std::string(CIMARL_SOURCE_DIR) + "/configs/";
-  const std::string plan =
-      write("long.pbtxt",
-            "name: \"long\"\nout: \"" + dir_ + "/runs\"\nresults: \"" + dir_ +
-                "/R.md\"\neval_episodes: 10\nset: \"train.batch_size=64\"\n"
-                "set: \"train.warmup_transitions=200\"\nset: \"train.log_every_episodes=20\"\n"
-                "task { scenario: \"sparse_spread\" episodes: 100000 }\n"
-                "entry { label: \"DDPG\" config: \"" +
-                configs + "ddpg_{scenario}.pbtxt\" seeds: 1 reference: true }\n");
+  const std::string plan = write("long.pbtxt", long_plan(100000));
   const std::string run = dir_ + "/runs/sparse_spread/DDPG_s1";
-  const pid_t pid = fork();
+  const pid_t pid = start_experiment(plan, dir_ + "/out", "0.5");
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int fd = open((dir_ + "/out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    execl(CIMARL_BINARY, CIMARL_BINARY, "experiment", plan.c_str(), "--grace", "0.5",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // The training child, once it has logged its first row.
   pid_t child = -1;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
